@@ -3,9 +3,14 @@
 // One stance phase of classic RK4 under the PD-tracking torque law
 //     tau = tau_ff[j] + Kp (q_ref[j] - q) + Kd (v_ref[j] - v),   qdd = ABA(q, v, tau),
 // exactly as gaitlab.synthesis._integrate_phase does it in Python, in the model's own
-// coordinate order. The model is rebuilt here joint by joint from the numbers of the Python
-// pinocchio.Model (parents, joint types and axes, placements, inertias, armature, gravity),
-// so no URDF text is needed and the two models are identical to the last bit.
+// coordinate order, with Pinocchio's ABA (world convention).
+//
+// The model is rebuilt here joint by joint from the numbers of the Python pinocchio.Model.
+// Every joint of a sagittal chain turns about the y axis of its frame: fastloop.py hands over
+// the chain with each reversed (-y) joint's frame turned half a turn about x, so that all
+// joints are Pinocchio's JointModelRY and the model can use a joint collection holding that
+// one joint type (plus the mimic joint Pinocchio's model code requires). The joint visitors
+// then dispatch over one type, which is what makes this ABA faster than the generic one.
 //
 // C ABI only (extern "C"), called through ctypes; all arrays are C-contiguous doubles.
 
@@ -16,12 +21,23 @@
 
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
-#include <pinocchio/algorithm/kinematics.hpp>
 
 namespace
 {
-  using pinocchio::Data;
-  using pinocchio::Model;
+  template<typename Scalar, int Options>
+  struct SagittalJointCollectionTpl
+  {
+    typedef pinocchio::JointModelRevoluteTpl<Scalar, Options, 1> JointModelRY;
+    typedef pinocchio::JointDataRevoluteTpl<Scalar, Options, 1> JointDataRY;
+    typedef pinocchio::JointModelMimicTpl<Scalar, Options, SagittalJointCollectionTpl> JointModelMimic;
+    typedef pinocchio::JointDataMimicTpl<Scalar, Options, SagittalJointCollectionTpl> JointDataMimic;
+    typedef boost::variant<JointModelRY, boost::recursive_wrapper<JointModelMimic>> JointModelVariant;
+    typedef boost::variant<JointDataRY, boost::recursive_wrapper<JointDataMimic>> JointDataVariant;
+  };
+
+  using Model = pinocchio::ModelTpl<double, 0, SagittalJointCollectionTpl>;
+  using Data = pinocchio::DataTpl<double, 0, SagittalJointCollectionTpl>;
+  using JointRY = SagittalJointCollectionTpl<double, 0>::JointModelRY;
 
   struct Handle
   {
@@ -29,31 +45,103 @@ namespace
     Data data;
   };
 
-  using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  using CMat = Eigen::Map<const RowMat>;
-  using CVec = Eigen::Map<const Eigen::VectorXd>;
+  template<int N>
+  using Vec = Eigen::Matrix<double, N, 1>;
+  template<int N>
+  using RowMat = Eigen::Matrix<double, N, N, Eigen::RowMajor>;
 
-  bool finite(const Eigen::VectorXd & x)
+  template<typename V>
+  bool finite(const V & x)
   {
     for (Eigen::Index i = 0; i < x.size(); ++i)
       if (!std::isfinite(x[i]))
         return false;
     return true;
   }
+
+  // The phase loop for N coordinates (N = 11 for the stance chains: fixed-size vectors and
+  // gain matrices; Eigen::Dynamic for anything else).
+  template<int N>
+  int64_t rk4(
+    Handle & hd,
+    int64_t n,
+    double h,
+    const double * q0,
+    const double * v0,
+    const double * ff,
+    const double * qr,
+    const double * vr,
+    const double * kp,
+    const double * kd,
+    int hip_id,
+    double * qs,
+    double * vs,
+    double * taus,
+    double * hip_z)
+  {
+    using V = Vec<N>;
+    using CV = Eigen::Map<const V>;
+    using CM = Eigen::Map<const RowMat<N>>;
+    const Model & model = hd.model;
+    Data & data = hd.data;
+    const Eigen::Index nq = model.nq;
+    const RowMat<N> Kp = CM(kp, nq, nq), Kd = CM(kd, nq, nq);
+    V q = CV(q0, nq), v = CV(v0, nq);
+    V q2(nq), v2(nq), q3(nq), v3(nq), q4(nq), v4(nq);
+    V a1(nq), a2(nq), a3(nq), a4(nq), tau(nq), e(nq);
+    const auto hip = static_cast<std::size_t>(hip_id);
+
+    auto acc = [&](int64_t j, const V & qq, const V & vv, V & a) {
+      e = CV(qr + j * nq, nq) - qq;
+      tau.noalias() = Kp * e;
+      e = CV(vr + j * nq, nq) - vv;
+      tau.noalias() += Kd * e;
+      tau += CV(ff + j * nq, nq);
+      a = pinocchio::aba(model, data, qq, vv, tau, pinocchio::Convention::WORLD);
+    };
+    auto store = [&](int64_t k) {
+      Eigen::Map<V>(qs + k * nq, nq) = q;
+      Eigen::Map<V>(vs + k * nq, nq) = v;
+      Eigen::Map<V>(taus + k * nq, nq) = tau;
+    };
+
+    for (int64_t k = 0; k < n; ++k)
+    {
+      const int64_t j = 2 * k;
+      if (!(finite(q) && finite(v)))
+        return k;
+      acc(j, q, v, a1);
+      store(k);
+      if (k % 10 == 0) // ABA's world-convention pass has just placed every joint at q
+        hip_z[k] = data.oMi[hip].translation()[2];
+      q2 = q + h / 2 * v;
+      v2 = v + h / 2 * a1;
+      acc(j + 1, q2, v2, a2);
+      q3 = q + h / 2 * v2;
+      v3 = v + h / 2 * a2;
+      acc(j + 1, q3, v3, a3);
+      q4 = q + h * v3;
+      v4 = v + h * a3;
+      acc(j + 2, q4, v4, a4);
+      q += h / 6 * (v + 2 * v2 + 2 * v3 + v4);
+      v += h / 6 * (a1 + 2 * a2 + 2 * a3 + a4);
+    }
+    if (!(finite(q) && finite(v)))
+      return n;
+    acc(2 * n, q, v, a1);
+    store(n);
+    return -1;
+  }
 } // namespace
 
 extern "C" {
 
-// Joint type codes: 0/1/2 revolute about x/y/z, 3 revolute about `axes` row,
-// 4/5/6 prismatic along x/y/z, 7 prismatic along `axes` row.
-// placements: (njoints, 12) rotation row-major then translation; inertias: (njoints, 13) mass,
-// lever (3), rotational inertia about the centre of mass row-major (9). Row 0 (universe) is
-// ignored. Returns nullptr on an unknown joint type or any exception.
+// njoints - 1 revolute-y joints. placements: (njoints, 12) rotation row-major then
+// translation; inertias: (njoints, 13) mass, lever (3), rotational inertia about the centre
+// of mass row-major (9). Row 0 (universe) is ignored. Returns nullptr on any exception.
 void * fl_model_new(
   int njoints,
   const int * parents,
-  const int * types,
-  const double * axes,
   const double * placements,
   const double * inertias,
   const double * armature,
@@ -69,46 +157,15 @@ void * fl_model_new(
       Eigen::Matrix3d rot;
       rot << p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8];
       const pinocchio::SE3 placement(rot, Eigen::Vector3d(p[9], p[10], p[11]));
-      const Eigen::Vector3d axis(axes[3 * i], axes[3 * i + 1], axes[3 * i + 2]);
-      const std::string name = "j" + std::to_string(i);
       const auto parent = static_cast<pinocchio::JointIndex>(parents[i]);
-      switch (types[i])
-      {
-      case 0:
-        m.addJoint(parent, pinocchio::JointModelRX(), placement, name);
-        break;
-      case 1:
-        m.addJoint(parent, pinocchio::JointModelRY(), placement, name);
-        break;
-      case 2:
-        m.addJoint(parent, pinocchio::JointModelRZ(), placement, name);
-        break;
-      case 3:
-        m.addJoint(parent, pinocchio::JointModelRevoluteUnaligned(axis), placement, name);
-        break;
-      case 4:
-        m.addJoint(parent, pinocchio::JointModelPX(), placement, name);
-        break;
-      case 5:
-        m.addJoint(parent, pinocchio::JointModelPY(), placement, name);
-        break;
-      case 6:
-        m.addJoint(parent, pinocchio::JointModelPZ(), placement, name);
-        break;
-      case 7:
-        m.addJoint(parent, pinocchio::JointModelPrismaticUnaligned(axis), placement, name);
-        break;
-      default:
-        delete h;
-        return nullptr;
-      }
+      m.addJoint(parent, JointRY(), placement, "j" + std::to_string(i));
       const double * y = inertias + 13 * i;
       Eigen::Matrix3d inertia;
       inertia << y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12];
       m.inertias[static_cast<std::size_t>(i)] =
         pinocchio::Inertia(y[0], Eigen::Vector3d(y[1], y[2], y[3]), inertia);
     }
-    m.armature = CVec(armature, m.nv);
+    m.armature = Eigen::Map<const Eigen::VectorXd>(armature, m.nv);
     m.gravity = pinocchio::Motion(
       Eigen::Vector3d(gravity[0], gravity[1], gravity[2]),
       Eigen::Vector3d(gravity[3], gravity[4], gravity[5]));
@@ -124,11 +181,6 @@ void * fl_model_new(
 void fl_model_free(void * handle)
 {
   delete static_cast<Handle *>(handle);
-}
-
-int fl_model_nq(const void * handle)
-{
-  return static_cast<const Handle *>(handle)->model.nq;
 }
 
 // RK4 over n steps of h [s]. ff, qr, vr: (2n + 1, nq) values at every stage time; kp, kd:
@@ -156,56 +208,9 @@ int64_t fl_rk4(
   try
   {
     Handle & hd = *static_cast<Handle *>(handle);
-    const Model & model = hd.model;
-    Data & data = hd.data;
-    const Eigen::Index nq = model.nq;
-    const CMat Kp(kp, nq, nq), Kd(kd, nq, nq);
-    Eigen::VectorXd q = CVec(q0, nq), v = CVec(v0, nq);
-    Eigen::VectorXd q2(nq), v2(nq), q3(nq), v3(nq), q4(nq), v4(nq);
-    Eigen::VectorXd a1(nq), a2(nq), a3(nq), a4(nq), tau(nq);
-
-    auto acc = [&](int64_t j, const Eigen::VectorXd & qq, const Eigen::VectorXd & vv,
-                   Eigen::VectorXd & a) {
-      tau.noalias() = CVec(ff + j * nq, nq);
-      tau.noalias() += Kp * (CVec(qr + j * nq, nq) - qq);
-      tau.noalias() += Kd * (CVec(vr + j * nq, nq) - vv);
-      a = pinocchio::aba(model, data, qq, vv, tau);
-    };
-    auto store = [&](int64_t k) {
-      Eigen::Map<Eigen::VectorXd>(qs + k * nq, nq) = q;
-      Eigen::Map<Eigen::VectorXd>(vs + k * nq, nq) = v;
-      Eigen::Map<Eigen::VectorXd>(taus + k * nq, nq) = tau;
-    };
-
-    for (int64_t k = 0; k < n; ++k)
-    {
-      const int64_t j = 2 * k;
-      if (!(finite(q) && finite(v)))
-        return k;
-      acc(j, q, v, a1);
-      store(k);
-      if (k % 10 == 0)
-      {
-        pinocchio::forwardKinematics(model, data, q);
-        hip_z[k] = data.oMi[static_cast<std::size_t>(hip_id)].translation()[2];
-      }
-      q2 = q + h / 2 * v;
-      v2 = v + h / 2 * a1;
-      acc(j + 1, q2, v2, a2);
-      q3 = q + h / 2 * v2;
-      v3 = v + h / 2 * a2;
-      acc(j + 1, q3, v3, a3);
-      q4 = q + h * v3;
-      v4 = v + h * a3;
-      acc(j + 2, q4, v4, a4);
-      q = q + h / 6 * (v + 2 * v2 + 2 * v3 + v4);
-      v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4);
-    }
-    if (!(finite(q) && finite(v)))
-      return n;
-    acc(2 * n, q, v, a1);
-    store(n);
-    return -1;
+    if (hd.model.nq == 11)
+      return rk4<11>(hd, n, h, q0, v0, ff, qr, vr, kp, kd, hip_id, qs, vs, taus, hip_z);
+    return rk4<Eigen::Dynamic>(hd, n, h, q0, v0, ff, qr, vr, kp, kd, hip_id, qs, vs, taus, hip_z);
   }
   catch (...)
   {

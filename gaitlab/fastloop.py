@@ -35,7 +35,6 @@ __all__ = ["available", "build_error", "integrate_phase"]
 _SOURCE = Path(__file__).with_name("_fastloop.cpp")
 _DEFINES = (
     "NDEBUG",  # a release build, as the wheel: no debug asserts (they abort on NaN states)
-    "PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION",
     "BOOST_MPL_LIMIT_LIST_SIZE=30",
     "BOOST_MPL_LIMIT_VECTOR_SIZE=30",
     "BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
@@ -51,16 +50,7 @@ _handles: dict[int, Any] = {}  # id(pinocchio.Model) -> C model handle
 
 _D = ctypes.POINTER(ctypes.c_double)
 _I = ctypes.POINTER(ctypes.c_int)
-_JOINT_CODES = {
-    "JointModelRX": 0,
-    "JointModelRY": 1,
-    "JointModelRZ": 2,
-    "JointModelRevoluteUnaligned": 3,
-    "JointModelPX": 4,
-    "JointModelPY": 5,
-    "JointModelPZ": 6,
-    "JointModelPrismaticUnaligned": 7,
-}
+_FLIP = np.diag([1.0, -1.0, -1.0])  # half a turn about x: turns a -y joint axis into +y
 
 
 def _cache_dir() -> Path:
@@ -80,7 +70,7 @@ def _prefix() -> Path:
 def _command(prefix: Path, out: Path) -> list[str]:
     return [
         os.environ.get("CXX", "g++"),
-        "-O2",
+        "-O3",
         "-std=c++17",
         "-fPIC",
         "-shared",
@@ -140,7 +130,7 @@ def _load() -> Any:
         _error = f"{type(exc).__name__}: {exc}"
         return None
     lib.fl_model_new.restype = ctypes.c_void_p
-    lib.fl_model_new.argtypes = [ctypes.c_int, _I, _I, _D, _D, _D, _D, _D]
+    lib.fl_model_new.argtypes = [ctypes.c_int, _I, _D, _D, _D, _D]
     lib.fl_model_free.restype = None
     lib.fl_model_free.argtypes = [ctypes.c_void_p]
     lib.fl_rk4.restype = ctypes.c_int64
@@ -170,42 +160,51 @@ def _ptr(a: np.ndarray) -> Any:
     return a.ctypes.data_as(_D)
 
 
+def _sagittal_flips(model: Any) -> list[np.ndarray] | None:
+    """Per joint, the rotation that makes its axis +y (identity or :data:`_FLIP`); None if a
+    joint is neither revolute about y nor about -y."""
+    flips = [np.eye(3)]
+    for i in range(1, model.njoints):
+        joint = model.joints[i]
+        name = joint.shortname()
+        if name == "JointModelRY":
+            flips.append(np.eye(3))
+        elif name == "JointModelRevoluteUnaligned" and np.allclose(joint.extract().axis, [0, -1, 0], atol=1e-12):
+            flips.append(_FLIP)
+        else:
+            return None
+    return flips
+
+
 def _handle(model: Any) -> Any:
-    """The C copy of ``model``, made once per ``pinocchio.Model`` object (None: unsupported joint)."""
+    """The C copy of ``model``, made once per ``pinocchio.Model`` object (None: not a sagittal chain).
+
+    A joint about -y becomes a joint about +y in its frame turned half a turn about x (F):
+    its placement gets F on the right, everything expressed in its body frame (inertia,
+    children's placements) F^T on the left. The joint coordinate, its torque and every joint
+    origin stay the same.
+    """
     key = id(model)
     if key in _handles:
         return _handles[key]
+    flips = _sagittal_flips(model)
+    if flips is None:
+        return None
     lib = _load()
     nj = model.njoints
-    types = np.zeros(nj, dtype=np.intc)
-    axes = np.zeros((nj, 3))
-    for i in range(1, nj):
-        joint = model.joints[i]
-        code = _JOINT_CODES.get(joint.shortname())
-        if code is None:
-            return None
-        types[i] = code
-        if code in (3, 7):
-            axes[i] = joint.extract().axis
     parents = np.array(model.parents, dtype=np.intc)
     placements = np.zeros((nj, 12))
     inertias = np.zeros((nj, 13))
     for i in range(1, nj):
+        f, fp = flips[i], flips[parents[i]]
         m = model.jointPlacements[i]
-        placements[i] = np.r_[m.rotation.ravel(), m.translation]
+        placements[i] = np.r_[(fp.T @ m.rotation @ f).ravel(), fp.T @ m.translation]
         y = model.inertias[i]
-        inertias[i] = np.r_[y.mass, y.lever, y.inertia.ravel()]
+        inertias[i] = np.r_[y.mass, f.T @ y.lever, (f.T @ y.inertia @ f).ravel()]
     armature = np.ascontiguousarray(model.armature, dtype=float)
     gravity = np.r_[model.gravity.linear, model.gravity.angular]
     ptr = lib.fl_model_new(
-        nj,
-        parents.ctypes.data_as(_I),
-        types.ctypes.data_as(_I),
-        _ptr(axes),
-        _ptr(placements),
-        _ptr(inertias),
-        _ptr(armature),
-        _ptr(gravity),
+        nj, parents.ctypes.data_as(_I), _ptr(placements), _ptr(inertias), _ptr(armature), _ptr(gravity)
     )
     if not ptr:
         return None

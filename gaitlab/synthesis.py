@@ -224,7 +224,7 @@ def synthesize(
             phase then starts at that heel strike.
         engine: ``python`` (default) steps RK4 in Python around ``pinocchio.aba``;
             ``compiled`` uses :mod:`gaitlab.fastloop` (C++ on Pinocchio's headers, built once
-            at first use, about a minute; equal to the Python loop to 1e-10), falling back to
+            at first use, about 30 s; equal to the Python loop to 1e-9), falling back to
             Python when it cannot be built.
 
     Raises:

@@ -74,7 +74,9 @@ def test_compiled_phase_equals_python(body, model, reference, stance: str, track
     assert got is not None
     for name, e, g in zip(("qs", "vs", "taus"), expected, got):
         assert g.shape == e.shape, name
-        np.testing.assert_allclose(g, e, rtol=0, atol=1e-10, err_msg=name)
+        # the C++ model is the same chain in flipped joint frames, with ABA in the world convention:
+        # rounding differs, and open-loop replay amplifies it by ~e^(20 1/s · 0.55 s)
+        np.testing.assert_allclose(g, e, rtol=0, atol=1e-9, err_msg=name)
 
 
 def test_non_finite_state_raises_at_the_same_check(body, model, reference) -> None:
