@@ -160,6 +160,11 @@ def _ptr(a: np.ndarray) -> Any:
     return a.ctypes.data_as(_D)
 
 
+def _is_minus_y(axis: np.ndarray) -> bool:
+    x, y, z = (float(c) for c in axis)
+    return abs(x) < 1e-12 and abs(y + 1.0) < 1e-12 and abs(z) < 1e-12
+
+
 def _sagittal_flips(model: Any) -> list[np.ndarray] | None:
     """Per joint, the rotation that makes its axis +y (identity or :data:`_FLIP`); None if a
     joint is neither revolute about y nor about -y."""
@@ -169,7 +174,7 @@ def _sagittal_flips(model: Any) -> list[np.ndarray] | None:
         name = joint.shortname()
         if name == "JointModelRY":
             flips.append(np.eye(3))
-        elif name == "JointModelRevoluteUnaligned" and np.allclose(joint.extract().axis, [0, -1, 0], atol=1e-12):
+        elif name == "JointModelRevoluteUnaligned" and _is_minus_y(joint.extract().axis):
             flips.append(_FLIP)
         else:
             return None

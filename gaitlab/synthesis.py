@@ -20,7 +20,6 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from scipy.interpolate import CubicHermiteSpline
 
 from gaitlab.body import Body
 from gaitlab.errors import GaitlabError
@@ -246,6 +245,9 @@ def synthesize(
         raise GaitlabError(f"switching must be 'schedule' or 'event', got {switching!r}")
     floor_z = _sole_height(model, stance, q, pivot)
     fallbacks = 0
+    # a periodic reference repeats its phases: prepare each distinct one once
+    reuse = reference.period_s is not None and condition.time_invariant
+    prepared: dict[tuple, tuple[np.ndarray, ...]] = {}
     for k_phase, (r0, r1, scheduled) in enumerate(phases):
         if scheduled != stance:
             stance, q, v, pivot = switch_stance(model, stance, q, v, pivot)
@@ -260,16 +262,14 @@ def synthesize(
         n = max(1, int(np.ceil(duration / step_s - 1e-9)))
         h = duration / n  # land exactly on the switch
         stage = h * np.arange(2 * n + 1) / 2  # every RK4 stage time, from the phase start
-        times, ref_times = t_sim + stage, r0 + stage / c
-        tau_ff = condition.edit_torque(
-            times, np.full(times.size, stance), reference.torques_at(ref_times, stance)
-        )
-        st = np.full(times.size, stance)
-        q_ref, v_ref = reference.states_at(ref_times, stance)
-        v_ref = v_ref / c
-        q_ref, v_ref = condition.edit_reference(body, times, q_ref, v_ref)
-        q_ref, v_ref = from_trunk_pitch(q_ref, st), from_trunk_pitch(v_ref, st)
-        kp, kd = tracking.gains(sm, q_ref[0])
+        times = t_sim + stage
+        key = (stance, _phase_of(r0, reference.period_s), n, c) if reuse else None
+        inputs = prepared.get(key) if key else None
+        if inputs is None:
+            inputs = _phase_inputs(body, reference, condition, tracking, sm, times, r0 + stage / c, c)
+            if key:
+                prepared[key] = inputs
+        tau_ff, q_ref, v_ref, kp, kd = inputs
         args = (sm, q, v, times, tau_ff, q_ref, v_ref, kp, kd, pivot, hip_floor)
         out = _compiled_phase(*args) if engine == "compiled" else None
         qs, vs, taus = _integrate_phase(*args) if out is None else out
@@ -304,6 +304,34 @@ def synthesize(
     }
     meta["step_s"] = step_s
     return Synthesis(*out, metadata=meta)
+
+
+def _phase_of(t: float, period: float) -> float:
+    """``t`` modulo ``period``, rounded to 1 ns, a hair below a whole period counting as 0."""
+    ph = round(float(np.mod(t, period)), 9)
+    return 0.0 if ph >= round(period, 9) else ph
+
+
+def _phase_inputs(
+    body: Body,
+    reference: ReferenceGait,
+    condition: Condition,
+    tracking: Tracking,
+    sm: Any,
+    times: np.ndarray,
+    ref_times: np.ndarray,
+    c: float,
+) -> tuple[np.ndarray, ...]:
+    """``(tau_ff, q_ref, v_ref, kp, kd)`` of a phase at stage ``times`` (public coordinates of
+    ``sm``'s stance): the reference at ``ref_times``, played ``c`` times slower."""
+    stance = sm.stance
+    st = np.full(times.size, stance)
+    tau_ff = condition.edit_torque(times, st, reference.torques_at(ref_times, stance))
+    q_ref, v_ref = reference.states_at(ref_times, stance)
+    q_ref, v_ref = condition.edit_reference(body, times, q_ref, v_ref / c)
+    q_ref, v_ref = from_trunk_pitch(q_ref, st), from_trunk_pitch(v_ref, st)
+    kp, kd = tracking.gains(sm, q_ref[0])
+    return tau_ff, q_ref, v_ref, kp, kd
 
 
 def _compiled_phase(*args: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -405,7 +433,7 @@ def _check(sm: Any, hip_id: int, q: np.ndarray, pivot: np.ndarray, hip_floor: fl
 
 
 def _resample(pieces: list, rate_hz: float) -> tuple[np.ndarray, ...]:
-    """Uniform output at ``rate_hz``: cubic Hermite on (q, v) within each phase, torques linear."""
+    """Uniform output at ``rate_hz``: cubic Hermite on (q, v) within each phase, v and torques linear."""
     t_start, t_end = pieces[0][1][0], pieces[-1][1][-1]
     grid = t_start + np.arange(int(np.floor((t_end - t_start) * rate_hz + 1e-9)) + 1) / rate_hz
     cols: list[list[np.ndarray]] = [[], [], [], [], [], []]
@@ -415,10 +443,19 @@ def _resample(pieces: list, rate_hz: float) -> tuple[np.ndarray, ...]:
         g = grid[sel]
         if not g.size:
             continue
+        i = np.clip(np.searchsorted(t, g, side="right") - 1, 0, len(t) - 2)
+        dt = (t[i + 1] - t[i])[:, None]
+        u = (g - t[i])[:, None] / dt
+        u2, u3 = u * u, u * u * u
         cols[0].append(g)
         cols[1].append(np.full(g.size, stance))
-        cols[2].append(CubicHermiteSpline(t, q, v, axis=0)(g))
-        cols[3].append(np.column_stack([np.interp(g, t, v[:, j]) for j in range(N_JOINTS)]))
-        cols[4].append(np.column_stack([np.interp(g, t, tau[:, j]) for j in range(N_JOINTS)]))
+        cols[2].append(
+            (2 * u3 - 3 * u2 + 1) * q[i]
+            + (u3 - 2 * u2 + u) * dt * v[i]
+            + (3 * u2 - 2 * u3) * q[i + 1]
+            + (u3 - u2) * dt * v[i + 1]
+        )
+        cols[3].append((1 - u) * v[i] + u * v[i + 1])
+        cols[4].append((1 - u) * tau[i] + u * tau[i + 1])
         cols[5].append(np.broadcast_to(pivot, (g.size, 2)))
     return tuple(np.concatenate(c) for c in cols)

@@ -7,6 +7,7 @@ regenerated file is byte-identical to the committed one (``tests/test_urdf.py``)
 from __future__ import annotations
 
 import os
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +49,23 @@ def _limit(yd: Any, kind: str) -> Any:
 
 
 def chain_to_urdf_string(spec: ChainSpec) -> str:
-    """The chain as URDF XML, written by yourdfpy."""
+    """The chain as URDF XML, written by yourdfpy.
+
+    The text is a pure function of the (frozen) spec and writing it costs milliseconds, so the
+    last few are kept: models of the same body (a cohort, repeated syntheses) reuse them.
+    """
+    try:
+        return _cached_urdf(spec)
+    except TypeError:  # a spec holding something unhashable
+        return _write_urdf(spec)
+
+
+@lru_cache(maxsize=16)
+def _cached_urdf(spec: ChainSpec) -> str:
+    return _write_urdf(spec)
+
+
+def _write_urdf(spec: ChainSpec) -> str:
     import yourdfpy as yd
 
     materials: dict[tuple[float, ...], str] = {}

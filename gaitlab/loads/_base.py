@@ -35,6 +35,11 @@ class Condition:
     """Base of all conditions: normal walking, changing nothing."""
 
     name: ClassVar[str] = "normal"
+    #: The edits depend on the stance and the reference instant, not on the elapsed walking
+    #: time: a periodic reference's repeated phases get the same inputs, so
+    #: :func:`gaitlab.synthesis.synthesize` prepares each distinct phase once. A condition that
+    #: changes over the walk (fatigue, say) sets this False.
+    time_invariant: ClassVar[bool] = True
 
     def apply(self, body: Body) -> Body:
         """The edited body (default: unchanged)."""
