@@ -47,9 +47,9 @@ _lib: Any = None
 _error: str | None = None
 _tried = False
 _handles: dict[int, Any] = {}  # id(pinocchio.Model) -> C model handle
+_layouts: dict[int, tuple[np.ndarray, np.ndarray, int]] = {}  # id(pinocchio.Model) -> _layout
 
-_D = ctypes.POINTER(ctypes.c_double)
-_I = ctypes.POINTER(ctypes.c_int)
+_P = ctypes.c_void_p  # arrays go over as raw addresses (``ndarray.ctypes.data``)
 _FLIP = np.diag([1.0, -1.0, -1.0])  # half a turn about x: turns a -y joint axis into +y
 
 
@@ -130,7 +130,7 @@ def _load() -> Any:
         _error = f"{type(exc).__name__}: {exc}"
         return None
     lib.fl_model_new.restype = ctypes.c_void_p
-    lib.fl_model_new.argtypes = [ctypes.c_int, _I, _D, _D, _D, _D]
+    lib.fl_model_new.argtypes = [ctypes.c_int, *([_P] * 5)]
     lib.fl_model_free.restype = None
     lib.fl_model_free.argtypes = [ctypes.c_void_p]
     lib.fl_rk4.restype = ctypes.c_int64
@@ -138,9 +138,9 @@ def _load() -> Any:
         ctypes.c_void_p,
         ctypes.c_int64,
         ctypes.c_double,
-        *([_D] * 7),
+        *([_P] * 7),
         ctypes.c_int,
-        *([_D] * 4),
+        *([_P] * 4),
     ]
     _lib = lib
     return lib
@@ -156,8 +156,10 @@ def build_error() -> str | None:
     return _error
 
 
-def _ptr(a: np.ndarray) -> Any:
-    return a.ctypes.data_as(_D)
+def _ptr(a: np.ndarray) -> int:
+    """Address of a C-contiguous array's data (checked: the C side reads it row by row)."""
+    assert a.flags.c_contiguous
+    return a.ctypes.data
 
 
 def _is_minus_y(axis: np.ndarray) -> bool:
@@ -209,13 +211,32 @@ def _handle(model: Any) -> Any:
     armature = np.ascontiguousarray(model.armature, dtype=float)
     gravity = np.r_[model.gravity.linear, model.gravity.angular]
     ptr = lib.fl_model_new(
-        nj, parents.ctypes.data_as(_I), _ptr(placements), _ptr(inertias), _ptr(armature), _ptr(gravity)
+        nj, _ptr(parents), _ptr(placements), _ptr(inertias), _ptr(armature), _ptr(gravity)
     )
     if not ptr:
         return None
     _handles[key] = ptr
     weakref.finalize(model, _release, key)
     return ptr
+
+
+def _layout(sm: Any) -> tuple[np.ndarray, np.ndarray, int]:
+    """``(perm, trunk_w, hip_id)`` of a stance model: model index → public index, the trunk
+    pitch as a weighted sum of model-order angles, the stance hip's joint id."""
+    key = id(sm.model)
+    if key not in _layouts:
+        from gaitlab.trajectory import to_trunk_pitch
+
+        idx = sm.index
+        perm = np.empty(idx.size, dtype=np.intp)
+        perm[idx] = np.arange(idx.size)
+        # to_trunk_pitch is linear: its ground column applied to the unit vectors
+        trunk_public = to_trunk_pitch(np.eye(idx.size), np.full(idx.size, sm.stance))[:, 0]
+        trunk_w = np.empty(idx.size)
+        trunk_w[idx] = trunk_public
+        _layouts[key] = (perm, trunk_w, sm.model.getJointId(f"hip_{sm.stance[0]}"))
+        weakref.finalize(sm.model, _layouts.pop, key, None)
+    return _layouts[key]
 
 
 def _release(key: int) -> None:
@@ -248,28 +269,19 @@ def integrate_phase(
     """
     from gaitlab.forward import SimulationDiverged
     from gaitlab.synthesis import TRUNK_LIMIT_RAD, _check
-    from gaitlab.trajectory import to_trunk_pitch
-
     if _load() is None:
         return None
     handle = _handle(sm.model)
     if handle is None:
         return None
+    perm, trunk_w, hip_id = _layout(sm)
+    idx = sm.index
     n = (times.size - 1) // 2
     h = float(times[2] - times[0])
-    idx = sm.index
-    nq = idx.size
-    perm = np.empty(nq, dtype=np.intp)
-    perm[idx] = np.arange(nq)  # model index -> public index
-    ff = np.ascontiguousarray(tau_ff[:, perm], dtype=float)
-    qr = np.ascontiguousarray(q_ref[:, perm], dtype=float)
-    vr = np.ascontiguousarray(v_ref[:, perm], dtype=float)
-    kpm = np.ascontiguousarray(kp[np.ix_(perm, perm)], dtype=float)
-    kdm = np.ascontiguousarray(kd[np.ix_(perm, perm)], dtype=float)
-    q0 = np.ascontiguousarray(q[perm], dtype=float)
-    v0 = np.ascontiguousarray(v[perm], dtype=float)
-    hip_id = sm.model.getJointId(f"hip_{sm.stance[0]}")
-    qs, vs, taus = np.empty((n + 1, nq)), np.empty((n + 1, nq)), np.empty((n + 1, nq))
+    ff, qr, vr = (np.ascontiguousarray(x[:, perm], dtype=float) for x in (tau_ff, q_ref, v_ref))
+    kpm, kdm = (np.ascontiguousarray(x[perm][:, perm], dtype=float) for x in (kp, kd))
+    q0, v0 = np.ascontiguousarray(q[perm], dtype=float), np.ascontiguousarray(v[perm], dtype=float)
+    qs, vs, taus = np.empty((n + 1, idx.size)), np.empty((n + 1, idx.size)), np.empty((n + 1, idx.size))
     hip_z = np.full(n + 1, np.nan)
     bad = _lib.fl_rk4(
         handle, n, h, _ptr(q0), _ptr(v0), _ptr(ff), _ptr(qr), _ptr(vr), _ptr(kpm), _ptr(kdm),
@@ -281,11 +293,10 @@ def integrate_phase(
     # the Python loop checks steps 0, 10, 20, ... < n: the fall checks on finite states first
     checks = np.arange(0, min(first_bad, n), _CHECK_EVERY)
     if checks.size:
-        pub = qs[checks][:, idx]
-        trunk = to_trunk_pitch(pub, np.full(checks.size, sm.stance))[:, 0]
+        trunk = qs[checks] @ trunk_w
         flagged = (np.abs(trunk) > TRUNK_LIMIT_RAD - _MARGIN) | (hip_z[checks] < hip_floor + _MARGIN)
         for k in checks[flagged]:
-            _check(sm, hip_id, pub[k // _CHECK_EVERY], pivot, hip_floor, times[2 * k])
+            _check(sm, hip_id, qs[k][idx], pivot, hip_floor, times[2 * k])
     if bad >= 0:
         # the state went non-finite at step `bad`: the next check (or the final one) sees it
         nxt = -(-first_bad // _CHECK_EVERY) * _CHECK_EVERY

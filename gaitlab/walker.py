@@ -9,20 +9,30 @@ accumulates step by step.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import pinocchio as pin
 
-from gaitlab.joints import Stance, other_side
+from gaitlab.joints import N_JOINTS, Stance, other_side
 from gaitlab.model import GaitModel, StanceModel
 from gaitlab.trajectory import from_trunk_pitch, to_trunk_pitch
 
 __all__ = ["foot_points", "switch_stance", "world_link_positions"]
 
 
+@lru_cache(maxsize=4)
+def _carry_matrix(old: Stance, new: Stance) -> np.ndarray:
+    """The (linear) map of public values from stance ``old`` to ``new`` at equal segment angles,
+    as rows: ``values_new = values_old @ matrix``."""
+    eye = np.eye(N_JOINTS)
+    matrix = from_trunk_pitch(to_trunk_pitch(eye, np.full(N_JOINTS, old)), np.full(N_JOINTS, new))
+    matrix.setflags(write=False)
+    return matrix
+
+
 def _carry(values: np.ndarray, old: Stance, new: Stance) -> np.ndarray:
-    return from_trunk_pitch(
-        to_trunk_pitch(np.asarray(values, dtype=float)[None], np.array([old])), np.array([new])
-    )[0]
+    return np.asarray(values, dtype=float) @ _carry_matrix(old, new)
 
 
 def foot_points(gm: GaitModel, stance: Stance, q: np.ndarray) -> dict[str, np.ndarray]:
