@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
@@ -40,7 +41,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated walking time [s]")
     ap.add_argument("--step", type=float, default=5e-3, help="RK4 step for both engines [s]")
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument(
         "--engine",
         choices=("python", "compiled"),
@@ -57,28 +58,48 @@ def main() -> int:
     def run_gaitlab() -> None:
         result["walk"] = synthesize(body, reference, steps=steps, step_s=args.step, engine=args.engine)
 
-    if args.engine == "compiled":
-        from gaitlab import fastloop
+    from gaitlab import fastloop
 
+    if args.engine == "compiled":
         t_build = time.perf_counter()
         ok = fastloop.available()
         print(
             f"compiled stepping loop: {'ready' if ok else 'unavailable (' + str(fastloop.build_error()) + ')'} "
             f"in {time.perf_counter() - t_build:.1f} s"
         )
-    t_gl = best(run_gaitlab, args.repeats)
+    run_gaitlab()
     walk = result["walk"]
     sim_s = float(walk.time_s[-1])
     n_switch = int(np.count_nonzero(walk.stance[1:] != walk.stance[:-1]))
-    print(
-        f"gaitlab synthesize: {sim_s:.2f} s walked ({steps} steps, {n_switch} stance switches, "
-        f"{walk.pivot_m[-1, 0]:.1f} m) in {t_gl:.3f} s -> real-time factor {sim_s / t_gl:.0f}x, "
-        f"{1e3 * t_gl / sim_s:.2f} ms per simulated second (RK4, step {args.step * 1e3:g} ms)"
-    )
+    n_steps = int(round(sim_s / args.step))
+
+    def report_gaitlab(t_gl: float) -> None:
+        print(
+            f"gaitlab synthesize: {sim_s:.2f} s walked ({steps} steps, {n_switch} stance switches, "
+            f"{walk.pivot_m[-1, 0]:.1f} m) in {t_gl:.3f} s -> real-time factor {sim_s / t_gl:.0f}x, "
+            f"{1e3 * t_gl / sim_s:.2f} ms per simulated second (RK4, step {args.step * 1e3:g} ms)"
+        )
+        print(("PASS" if sim_s / t_gl >= 100 else "FAIL") + f": real-time factor {sim_s / t_gl:.0f}x (target >= 100x)")
+
+    # the floor of any RK4 loop on Pinocchio's ABA: four calls per step
+    sm = gaitlab.GaitModel.from_body(body)["right"]
+    q0, v0 = reference.state_at(0.0, "right")
+    tau_probe = reference.torques_at(np.array([0.0]), "right")[0]
+    qm, vm, tm = (sm.to_model(x) for x in (q0, v0, tau_probe))
+    aba_py = best(lambda: [pin.aba(sm.model, sm.data, qm, vm, tm) for _ in range(5000)], args.repeats) / 5000
+    print(f"raw pinocchio.aba from Python: {1e6 * aba_py:.2f} us per call")
+    if args.engine == "compiled" and fastloop.available():
+        aba_c = min(fastloop.time_aba(sm, q0, v0, tau_probe, 50_000) for _ in range(args.repeats))
+        floor = 4 * aba_c * n_steps / sim_s
+        print(
+            f"Pinocchio ABA inside the compiled core: {1e6 * aba_c:.2f} us per call -> 4 per RK4 step = "
+            f"{1e3 * floor:.2f} ms per simulated second (the floor of an RK4 loop on Pinocchio's ABA)"
+        )
 
     try:
         import mujoco
     except ImportError:
+        report_gaitlab(best(run_gaitlab, args.repeats))
         print("MuJoCo not installed (pip install mujoco): no comparison")
         return 0
     from tests._mjcf import chain_to_mjcf
@@ -87,11 +108,8 @@ def main() -> int:
     d = mujoco.MjData(mj)
     names = [mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(mj.njnt)]
     order = [names.index(n) for n in gaitlab.JOINTS]
-    q0, v0 = reference.state_at(0.0, "right")
-    n_steps = int(round(sim_s / args.step))
     # the same PD law as gaitlab's default tracking, holding the first reference pose with
     # gravity compensation: a stable, comparable load for the engine
-    sm = gaitlab.GaitModel.from_body(body)["right"]
     kp_pub, kd_pub = DEFAULT_TRACKING.gains(sm, q0)
     _, _, gravity = gaitlab.dynamics_terms(sm, q0, np.zeros(11))
     perm = np.argsort(order)  # mujoco index -> public index
@@ -120,11 +138,16 @@ def main() -> int:
             d.qfrc_applied[:] = ff + kp @ (q_ref - d.qpos) + kd @ (v_ref - d.qvel)
             mujoco.mj_step(mj, d)
 
-    t_mc = best(run_mujoco_constant, args.repeats)
-    t_mp = best(run_mujoco_pd, args.repeats)
+    # interleaved rounds, best of each: slow spells of a shared machine hit all three alike
+    t_gl = t_mc = t_mp = float("inf")
+    for _ in range(args.repeats):
+        t_gl = min(t_gl, best(run_gaitlab, 1))
+        t_mc = min(t_mc, best(run_mujoco_constant, 1))
+        t_mp = min(t_mp, best(run_mujoco_pd, 1))
+    report_gaitlab(t_gl)
     print(
         f"MuJoCo mj_step RK4, constant gravity-compensating torques: {n_steps} steps in {t_mc:.3f} s -> "
-        f"{1e3 * t_mc / sim_s:.2f} ms per simulated second"
+        f"{1e3 * t_mc / sim_s:.2f} ms per simulated second ({1e6 * t_mc / n_steps / 4:.2f} us per RK4 stage)"
     )
     print(
         f"MuJoCo mj_step RK4, PD torques set from Python each step: {t_mp:.3f} s -> "
@@ -133,8 +156,6 @@ def main() -> int:
     print(
         f"ratio gaitlab / MuJoCo (PD from Python): {t_gl / t_mp:.2f}; gaitlab / MuJoCo engine alone: {t_gl / t_mc:.2f}"
     )
-    rtf = sim_s / t_gl
-    print(("PASS" if rtf >= 100 else "FAIL") + f": real-time factor {rtf:.0f}x (target >= 100x)")
     print(
         ("PASS" if t_gl <= t_mp else "FAIL")
         + f": gaitlab {t_gl / t_mp:.2f}x MuJoCo's cost per simulated second (target <= 1)"

@@ -14,6 +14,7 @@
 //
 // C ABI only (extern "C"), called through ctypes; all arrays are C-contiguous doubles.
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <new>
@@ -216,6 +217,26 @@ int64_t fl_rk4(
   {
     return -2;
   }
+}
+
+// Benchmark baseline: mean wall time [ns] of one world-convention ABA call on this model at
+// (q, v, tau), over `reps` calls (q[0] nudged by 1e-12 rad each call so none is skipped).
+double fl_time_aba(void * handle, const double * q, const double * v, const double * tau, int64_t reps)
+{
+  Handle & hd = *static_cast<Handle *>(handle);
+  const Eigen::Index nv = hd.model.nv;
+  Eigen::VectorXd qq = Eigen::Map<const Eigen::VectorXd>(q, nv);
+  const Eigen::VectorXd vv = Eigen::Map<const Eigen::VectorXd>(v, nv);
+  const Eigen::VectorXd tt = Eigen::Map<const Eigen::VectorXd>(tau, nv);
+  volatile double sink = 0.0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int64_t i = 0; i < reps; ++i)
+  {
+    qq[0] += 1e-12;
+    sink = sink + pinocchio::aba(hd.model, hd.data, qq, vv, tt, pinocchio::Convention::WORLD)[0];
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  return std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(reps);
 }
 
 } // extern "C"

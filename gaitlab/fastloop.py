@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["available", "build_error", "integrate_phase"]
+__all__ = ["available", "build_error", "integrate_phase", "time_aba"]
 
 _SOURCE = Path(__file__).with_name("_fastloop.cpp")
 _DEFINES = (
@@ -142,6 +142,8 @@ def _load() -> Any:
         ctypes.c_int,
         *([_P] * 4),
     ]
+    lib.fl_time_aba.restype = ctypes.c_double
+    lib.fl_time_aba.argtypes = [ctypes.c_void_p, _P, _P, _P, ctypes.c_int64]
     _lib = lib
     return lib
 
@@ -218,6 +220,17 @@ def _handle(model: Any) -> Any:
     _handles[key] = ptr
     weakref.finalize(model, _release, key)
     return ptr
+
+
+def time_aba(sm: Any, q: np.ndarray, v: np.ndarray, tau: np.ndarray, reps: int = 100_000) -> float | None:
+    """Mean time [s] of one Pinocchio ABA call inside the compiled core on ``sm``'s model at a
+    public-order state (the floor of the stepping loop: four per RK4 step); None when the core
+    can't run. For benchmarks."""
+    if _load() is None or (handle := _handle(sm.model)) is None:
+        return None
+    perm = _layout(sm)[0]
+    q, v, tau = (np.ascontiguousarray(np.asarray(x, dtype=float)[perm]) for x in (q, v, tau))
+    return float(_lib.fl_time_aba(handle, _ptr(q), _ptr(v), _ptr(tau), int(reps))) * 1e-9
 
 
 def _layout(sm: Any) -> tuple[np.ndarray, np.ndarray, int]:

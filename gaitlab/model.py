@@ -8,6 +8,8 @@ Only this module and :mod:`gaitlab.dynamics` import Pinocchio.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -33,6 +35,8 @@ __all__ = [
 
 #: Standard gravity [m/s²], along −z.
 GRAVITY_MPS2 = 9.81
+_SHARED_SIZE = 8
+_shared = threading.local()  # GaitModel.shared: per-thread models, last _SHARED_SIZE bodies
 
 
 def load_chain(spec: ChainSpec) -> pin.Model:
@@ -169,6 +173,28 @@ class GaitModel:
     @classmethod
     def from_body(cls, body: Body) -> GaitModel:
         return cls(body, StanceModel.from_body(body, "right"), StanceModel.from_body(body, "left"))
+
+    @classmethod
+    def shared(cls, body: Body) -> GaitModel:
+        """A model of ``body`` kept for reuse by the calling thread (built once per distinct body).
+
+        For loops that build the same body's model again and again (synthesis of a cohort,
+        repeated walks). The models hold Pinocchio ``Data`` scratch space, so each thread has
+        its own; the last :data:`_SHARED_SIZE` bodies are kept. Bodies are told apart by their
+        generated chains (equal chains, equal model).
+        """
+        cache = _shared.__dict__.setdefault("models", OrderedDict())
+        key = (stance_chain(body, "right"), stance_chain(body, "left"))
+        try:
+            model = cache.pop(key)
+        except TypeError:  # a chain holding something unhashable: no reuse
+            return cls.from_body(body)
+        except KeyError:
+            model = cls.from_body(body)
+        cache[key] = model
+        while len(cache) > _SHARED_SIZE:
+            cache.popitem(last=False)
+        return model
 
     @classmethod
     def default(cls) -> GaitModel:

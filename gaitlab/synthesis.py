@@ -230,7 +230,7 @@ def synthesize(
         SimulationDiverged: the trunk passes ±60° or the hips drop below half the leg length.
     """
     tracking = DEFAULT_TRACKING if tracking is None else tracking
-    model = GaitModel.from_body(condition.apply(body))
+    model = GaitModel.shared(condition.apply(body))
     scale = condition.stance_scale()
     phases = _schedule(reference, steps)
     stance: Stance = phases[0][2]

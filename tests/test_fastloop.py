@@ -116,3 +116,16 @@ def test_model_copy_is_made_once_per_model(body, model, reference) -> None:
     handle = fastloop._handles[id(model["right"].model)]
     fastloop.integrate_phase(*args)
     assert fastloop._handles[id(model["right"].model)] == handle
+
+
+def test_chain_with_a_sliding_root_is_left_to_python(body, reference) -> None:
+    # prismatic root joints are not in the compiled core's one-joint collection
+    sliding = gaitlab.StanceModel.from_body(body, "right", root="sliding")
+    assert fastloop._handle(sliding.model) is None
+
+
+def test_aba_timing_baseline(model, reference) -> None:
+    sm = model["right"]
+    q, v = reference.state_at(0.1, "right")
+    seconds = fastloop.time_aba(sm, q, v, np.zeros(11), reps=200)
+    assert seconds is not None and 0 < seconds < 1e-3

@@ -109,3 +109,18 @@ def test_static_ground_torque_is_weight_times_com_offset(pivot: float | None) ->
             # tau = dV/dq; raising q (rolling forward) lowers a CoM that lies ahead of the pivot
             expected = gm.body.total_mass_kg * GRAVITY_MPS2 * (pivot_x - com[0])
             assert tk[0] == pytest.approx(expected, abs=1e-9)
+
+
+def test_shared_model_is_built_once_per_body_and_thread() -> None:
+    import threading
+
+    a = gaitlab.GaitModel.shared(gaitlab.build_body(80.0, 1.8))
+    assert gaitlab.GaitModel.shared(gaitlab.build_body(80.0, 1.8)) is a  # equal body, same model
+    other = gaitlab.GaitModel.shared(gaitlab.build_body(81.0, 1.8))
+    assert other is not a and other.right.total_mass_kg == pytest.approx(81.0)
+    seen = []
+    thread = threading.Thread(target=lambda: seen.append(gaitlab.GaitModel.shared(gaitlab.build_body(80.0, 1.8))))
+    thread.start()
+    thread.join()
+    assert seen[0] is not a  # each thread its own Pinocchio Data
+    np.testing.assert_allclose(seen[0].right.model.inertias[3].toDynamicParameters(), a.right.model.inertias[3].toDynamicParameters())

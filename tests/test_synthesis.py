@@ -171,3 +171,37 @@ def test_compiled_engine_walks_the_same(body: gaitlab.Body, reference: Reference
     np.testing.assert_allclose(compiled.angles_rad, python.angles_rad, atol=1e-9)
     np.testing.assert_allclose(compiled.torques_nm, python.torques_nm, atol=1e-6)
     assert list(compiled.stance) == list(python.stance)
+
+
+class _Elapsing(Normal):
+    """Normal walking declared time-dependent: every phase is prepared afresh."""
+
+    time_invariant = False
+
+
+@pytest.mark.parametrize("switching", ["schedule", "event"])
+def test_repeated_phases_prepared_once_walk_the_same(
+    body: gaitlab.Body, reference: ReferenceGait, switching: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import gaitlab.synthesis as synthesis
+
+    calls = []
+    original = synthesis._phase_inputs
+    monkeypatch.setattr(synthesis, "_phase_inputs", lambda *a: calls.append(a[4].stance) or original(*a))
+    reused = synthesize(body, reference, steps=6, step_s=5e-3, switching=switching)
+    # six phases, two distinct (event switching: the last one, with no room for a late heel
+    # strike, is shorter and a third)
+    assert calls == (["right", "left"] if switching == "schedule" else ["right", "left", "left"])
+    calls.clear()
+    fresh = synthesize(body, reference, _Elapsing(), steps=6, step_s=5e-3, switching=switching)
+    assert len(calls) == 6
+    # the later strides' reference instants differ from the first's by whole periods only
+    np.testing.assert_allclose(reused.angles_rad, fresh.angles_rad, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(reused.torques_nm, fresh.torques_nm, rtol=0, atol=1e-6)
+
+
+def test_phase_of_wraps_a_hair_below_a_period_to_zero() -> None:
+    from gaitlab.synthesis import _phase_of
+
+    assert _phase_of(3 * 1.085 - 1e-13, 1.085) == 0.0
+    assert _phase_of(2 * 1.085 + 0.5, 1.085) == pytest.approx(0.5, abs=1e-9)
