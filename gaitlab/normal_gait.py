@@ -49,17 +49,24 @@ class NormalGait:
         return (np.cos(w + shift) * f) @ cos + (np.sin(w + shift) * f) @ sin
 
     def evaluate_many(
-        self, phase: np.ndarray, coordinates: tuple[str, ...], derivative: int = 0
-    ) -> np.ndarray:
-        """(N, len(coordinates)) values or phase derivatives, one trigonometric table for all."""
+        self, phase: np.ndarray, coordinates: tuple[str, ...], derivatives: tuple[int, ...] = (0,)
+    ) -> list[np.ndarray]:
+        """Per derivative order, (N, len(coordinates)) values or phase derivatives; one
+        trigonometric table serves all coordinates and orders."""
         means = np.array([self.coefficients[c][0] for c in coordinates])
         cos = np.column_stack([self.coefficients[c][1] for c in coordinates])
         sin = np.column_stack([self.coefficients[c][2] for c in coordinates])
         k = np.arange(1, cos.shape[0] + 1)
-        w = 2 * np.pi * np.outer(np.asarray(phase, dtype=float), k) + derivative * np.pi / 2
-        f = (2 * np.pi * k) ** derivative
-        out = (np.cos(w) * f) @ cos + (np.sin(w) * f) @ sin
-        return out + means if derivative == 0 else out
+        w = 2 * np.pi * np.outer(np.asarray(phase, dtype=float), k)
+        c, s = np.cos(w), np.sin(w)
+        out = []
+        for d in derivatives:
+            # d^n/dφ^n: cos(w) -> cos(w + nπ/2), sin(w) -> sin(w + nπ/2), a quarter turn each
+            cd, sd = [(c, s), (-s, c), (-c, -s), (s, -c)][d % 4]
+            f = (2 * np.pi * k) ** d
+            values = (cd * f) @ cos + (sd * f) @ sin
+            out.append(values + means if d == 0 else values)
+        return out
 
     def stance_at(self, phase: np.ndarray) -> np.ndarray:
         frac = np.mod(phase, 1.0)

@@ -160,7 +160,7 @@ class ReferenceGait:
             # inverse dynamics of the Fourier series itself at any instant (no interpolation)
             ph = np.mod(times, period) / period
             st = gait.stance_at(ph) if on is None else np.full(ph.shape, on)
-            terms = [gait.evaluate_many(ph, names, d) / period**d for d in (0, 1, 2)]
+            terms = [x / period**d for d, x in enumerate(gait.evaluate_many(ph, names, (0, 1, 2)))]
             qq, vv, aa = (from_trunk_pitch(x, st) for x in terms)
             out = np.empty_like(qq)
             for s_ in STANCES:

@@ -433,29 +433,28 @@ def _check(sm: Any, hip_id: int, q: np.ndarray, pivot: np.ndarray, hip_floor: fl
 
 
 def _resample(pieces: list, rate_hz: float) -> tuple[np.ndarray, ...]:
-    """Uniform output at ``rate_hz``: cubic Hermite on (q, v) within each phase, v and torques linear."""
-    t_start, t_end = pieces[0][1][0], pieces[-1][1][-1]
-    grid = t_start + np.arange(int(np.floor((t_end - t_start) * rate_hz + 1e-9)) + 1) / rate_hz
-    cols: list[list[np.ndarray]] = [[], [], [], [], [], []]
-    for k, (stance, t, q, v, tau, pivot) in enumerate(pieces):
-        last = k == len(pieces) - 1
-        sel = (grid >= t[0]) & ((grid <= t[-1]) if last else (grid < t[-1]))
-        g = grid[sel]
-        if not g.size:
-            continue
-        i = np.clip(np.searchsorted(t, g, side="right") - 1, 0, len(t) - 2)
-        dt = (t[i + 1] - t[i])[:, None]
-        u = (g - t[i])[:, None] / dt
-        u2, u3 = u * u, u * u * u
-        cols[0].append(g)
-        cols[1].append(np.full(g.size, stance))
-        cols[2].append(
-            (2 * u3 - 3 * u2 + 1) * q[i]
-            + (u3 - 2 * u2 + u) * dt * v[i]
-            + (3 * u2 - 2 * u3) * q[i + 1]
-            + (u3 - u2) * dt * v[i + 1]
-        )
-        cols[3].append((1 - u) * v[i] + u * v[i + 1])
-        cols[4].append((1 - u) * tau[i] + u * tau[i + 1])
-        cols[5].append(np.broadcast_to(pivot, (g.size, 2)))
-    return tuple(np.concatenate(c) for c in cols)
+    """Uniform output at ``rate_hz``: cubic Hermite on (q, v) within each phase, v and torques linear.
+
+    One pass over all phases' samples end to end: a grid instant on a switch belongs to the
+    phase that starts there (the samples either side of an instant are always one phase's).
+    """
+    t = np.concatenate([p[1] for p in pieces])
+    q, v, tau = (np.concatenate([p[k] for p in pieces]) for k in (2, 3, 4))
+    first = np.cumsum([0] + [len(p[1]) for p in pieces])  # each phase's first sample
+    grid = t[0] + np.arange(int(np.floor((t[-1] - t[0]) * rate_hz + 1e-9)) + 1) / rate_hz
+    phase = np.searchsorted([p[1][0] for p in pieces], grid, side="right") - 1
+    # the sample at or before each instant, within its phase (its last interval at the end)
+    i = np.searchsorted(t, grid, side="right") - 1
+    i = np.clip(i, first[phase], first[phase + 1] - 2)
+    dt = (t[i + 1] - t[i])[:, None]
+    u = (grid - t[i])[:, None] / dt
+    u2, u3 = u * u, u * u * u
+    angles = (
+        (2 * u3 - 3 * u2 + 1) * q[i]
+        + (u3 - 2 * u2 + u) * dt * v[i]
+        + (3 * u2 - 2 * u3) * q[i + 1]
+        + (u3 - u2) * dt * v[i + 1]
+    )
+    stance = np.array([p[0] for p in pieces])[phase]
+    pivot = np.array([p[5] for p in pieces])[phase]
+    return grid, stance, angles, (1 - u) * v[i] + u * v[i + 1], (1 - u) * tau[i] + u * tau[i + 1], pivot

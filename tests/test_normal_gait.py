@@ -78,3 +78,16 @@ def test_fit_script_reproduces_the_packaged_coefficients(data_dir: Path) -> None
         check=False,
     )
     assert run.returncode == 0, run.stdout + run.stderr
+
+
+def test_evaluate_many_equals_evaluate_for_every_order() -> None:
+    from gaitlab.joints import BODY_JOINTS
+    from gaitlab.normal_gait import load_normal_gait
+
+    gait = load_normal_gait()
+    phase = np.linspace(0.0, 1.0, 57)
+    names = ("trunk_pitch", *BODY_JOINTS)
+    for d, many in enumerate(gait.evaluate_many(phase, names, (0, 1, 2, 3))):
+        one = np.column_stack([gait.evaluate(phase, c, d) for c in names])
+        scale = np.abs(one).max()
+        np.testing.assert_allclose(many, one, rtol=0, atol=1e-13 * scale, err_msg=f"derivative {d}")
