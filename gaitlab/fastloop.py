@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["available", "build_error", "integrate_phase", "time_aba"]
+__all__ = ["available", "build_error", "built", "integrate_phase", "time_aba"]
 
 _SOURCE = Path(__file__).with_name("_fastloop.cpp")
 _DEFINES = (
@@ -86,6 +86,27 @@ def _command(prefix: Path, out: Path) -> list[str]:
     ]
 
 
+def _target(prefix: Path) -> Path:
+    """Where the library for this source, Pinocchio version and command lives in the cache."""
+    key = hashlib.sha256()
+    key.update(_SOURCE.read_bytes())
+    key.update(pin.__version__.encode())
+    key.update(" ".join(_command(prefix, Path("out"))).encode())
+    return _cache_dir() / f"_fastloop-{key.hexdigest()[:16]}.so"
+
+
+def built() -> bool:
+    """True when the compiled core is loaded or already in the cache: usable with no build wait."""
+    if _lib is not None:
+        return True
+    if _tried or os.environ.get("GAITLAB_NO_FASTLOOP"):
+        return False
+    try:
+        return _target(_prefix()).exists()
+    except RuntimeError:
+        return False
+
+
 def _build() -> Path:
     """Path of the compiled library, compiling it first if the cache has none."""
     prefix = _prefix()
@@ -95,11 +116,7 @@ def _build() -> Path:
         )
     if shutil.which(os.environ.get("CXX", "g++")) is None:
         raise RuntimeError("no C++ compiler (g++ or $CXX) on PATH")
-    key = hashlib.sha256()
-    key.update(_SOURCE.read_bytes())
-    key.update(pin.__version__.encode())
-    key.update(" ".join(_command(prefix, Path("out"))).encode())
-    target = _cache_dir() / f"_fastloop-{key.hexdigest()[:16]}.so"
+    target = _target(prefix)
     if target.exists():
         return target
     target.parent.mkdir(parents=True, exist_ok=True)

@@ -203,7 +203,7 @@ def synthesize(
     step_s: float = 1e-3,
     rate_hz: float = 100.0,
     switching: str = "schedule",
-    engine: str = "python",
+    engine: str = "auto",
     metadata: Mapping[str, Any] | None = None,
 ) -> Synthesis:
     """Walk ``steps`` single-support phases under ``condition``, driven by ``reference``'s torques.
@@ -221,10 +221,11 @@ def synthesize(
             of the stance toe, comes down to the floor (within 130 % of the phase, else at the
             schedule, counted in ``metadata['schedule_fallbacks']``); the reference's next
             phase then starts at that heel strike.
-        engine: ``python`` (default) steps RK4 in Python around ``pinocchio.aba``;
-            ``compiled`` uses :mod:`gaitlab.fastloop` (C++ on Pinocchio's headers, built once
-            at first use, about 30 s; equal to the Python loop to 1e-9), falling back to
-            Python when it cannot be built.
+        engine: ``python`` steps RK4 in Python around ``pinocchio.aba``; ``compiled`` uses
+            :mod:`gaitlab.fastloop` (C++ on Pinocchio's headers, built once at first use, about
+            30 s; equal to the Python loop to 1e-9), falling back to Python when it cannot be
+            built; ``auto`` (default): ``compiled`` when it is already built, else ``python``
+            (never a build wait). ``metadata['engine']`` says which ran.
 
     Raises:
         SimulationDiverged: the trunk passes ±60° or the hips drop below half the leg length.
@@ -239,8 +240,12 @@ def synthesize(
     hip_floor = HIP_HEIGHT_FRACTION * model.body.leg_length_m
     pieces = []  # per phase: (stance, times, q, v, tau, pivot)
     t_sim = phases[0][0]
-    if engine not in ("python", "compiled"):
-        raise GaitlabError(f"engine must be 'python' or 'compiled', got {engine!r}")
+    if engine not in ("python", "compiled", "auto"):
+        raise GaitlabError(f"engine must be 'python', 'compiled' or 'auto', got {engine!r}")
+    if engine == "auto":
+        from gaitlab import fastloop
+
+        engine = "compiled" if fastloop.built() else "python"
     if switching not in ("schedule", "event"):
         raise GaitlabError(f"switching must be 'schedule' or 'event', got {switching!r}")
     floor_z = _sole_height(model, stance, q, pivot)
@@ -248,6 +253,7 @@ def synthesize(
     # a periodic reference repeats its phases: prepare each distinct one once
     reuse = reference.period_s is not None and condition.time_invariant
     prepared: dict[tuple, tuple[np.ndarray, ...]] = {}
+    ran: set[str] = set()  # the stepping loops that ran (compiled falls back when it can't)
     for k_phase, (r0, r1, scheduled) in enumerate(phases):
         if scheduled != stance:
             stance, q, v, pivot = switch_stance(model, stance, q, v, pivot)
@@ -272,6 +278,7 @@ def synthesize(
         tau_ff, q_ref, v_ref, kp, kd = inputs
         args = (sm, q, v, times, tau_ff, q_ref, v_ref, kp, kd, pivot, hip_floor)
         out = _compiled_phase(*args) if engine == "compiled" else None
+        ran.add("python" if out is None else "compiled")
         qs, vs, taus = _integrate_phase(*args) if out is None else out
         if event:
             stop = _heel_strike(model, stance, qs, pivot, floor_z, int(np.ceil(0.6 * planned / h)))
@@ -296,7 +303,7 @@ def synthesize(
         },
         "steps": steps,
         "switching": switching,
-        "engine": engine,
+        "engine": "+".join(sorted(ran)),
         "schedule_fallbacks": fallbacks,
         "spec": condition.to_metadata(),
         "step_s": h,

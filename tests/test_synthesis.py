@@ -166,8 +166,9 @@ def test_compiled_engine_walks_the_same(body: gaitlab.Body, reference: Reference
 
     if not fastloop.available():
         pytest.skip(f"compiled stepping loop unavailable: {fastloop.build_error()}")
-    python = synthesize(body, reference, Backpack(mass_kg=10.0), steps=4, switching="event")
+    python = synthesize(body, reference, Backpack(mass_kg=10.0), steps=4, switching="event", engine="python")
     compiled = synthesize(body, reference, Backpack(mass_kg=10.0), steps=4, switching="event", engine="compiled")
+    assert (python.metadata["engine"], compiled.metadata["engine"]) == ("python", "compiled")
     np.testing.assert_allclose(compiled.angles_rad, python.angles_rad, atol=1e-9)
     np.testing.assert_allclose(compiled.torques_nm, python.torques_nm, atol=1e-6)
     assert list(compiled.stance) == list(python.stance)
@@ -205,3 +206,16 @@ def test_phase_of_wraps_a_hair_below_a_period_to_zero() -> None:
 
     assert _phase_of(3 * 1.085 - 1e-13, 1.085) == 0.0
     assert _phase_of(2 * 1.085 + 0.5, 1.085) == pytest.approx(0.5, abs=1e-9)
+
+
+def test_auto_engine_never_waits_for_a_build(
+    body: gaitlab.Body, reference: ReferenceGait, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from gaitlab import fastloop
+
+    monkeypatch.setattr(fastloop, "built", lambda: False)
+    monkeypatch.setattr(fastloop, "available", lambda: pytest.fail("auto must not build"))
+    assert synthesize(body, reference, steps=1, step_s=5e-3).metadata["engine"] == "python"
+    monkeypatch.setattr(fastloop, "built", lambda: True)
+    walk = synthesize(body, reference, steps=1, step_s=5e-3)
+    assert walk.metadata["engine"] == ("compiled" if fastloop._load() is not None else "python")
