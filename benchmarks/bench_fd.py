@@ -79,7 +79,10 @@ def main() -> int:
             f"{walk.pivot_m[-1, 0]:.1f} m) in {t_gl:.3f} s -> real-time factor {sim_s / t_gl:.0f}x, "
             f"{1e3 * t_gl / sim_s:.2f} ms per simulated second (RK4, step {args.step * 1e3:g} ms)"
         )
-        print(("PASS" if sim_s / t_gl >= 100 else "FAIL") + f": real-time factor {sim_s / t_gl:.0f}x (target >= 100x)")
+        print(
+            ("PASS" if sim_s / t_gl >= 100 else "FAIL")
+            + f": real-time factor {sim_s / t_gl:.0f}x (target >= 100x)"
+        )
 
     # the floor of any RK4 loop on Pinocchio's ABA: four calls per step
     sm = gaitlab.GaitModel.from_body(body)["right"]

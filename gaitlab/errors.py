@@ -8,6 +8,7 @@ Pinocchio, yourdfpy and file formats are re-raised as gaitlab errors with the or
 from __future__ import annotations
 
 from collections.abc import Iterable
+from pathlib import PurePath
 
 __all__ = [
     "AnthropometryError",
@@ -65,6 +66,17 @@ class FormatError(GaitlabError, ValueError):
         self.path = str(path)
         self.problem = problem
         super().__init__(f"{self.path}: {problem}")
+
+    @classmethod
+    def wrap(cls, path: object, exc: BaseException) -> FormatError:
+        """``exc`` about the file at ``path`` as a FormatError, without naming the file twice
+        when ``exc``'s message already starts with its path or its name."""
+        message = str(exc)
+        text = str(path)
+        for prefix in (f"{text}: ", f"{PurePath(text).name}: "):
+            if message.startswith(prefix):
+                return cls(path, message[len(prefix) :])
+        return cls(path, message)
 
 
 class ModelError(GaitlabError, RuntimeError):

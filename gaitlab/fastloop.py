@@ -229,9 +229,7 @@ def _handle(model: Any) -> Any:
         inertias[i] = np.r_[y.mass, f.T @ y.lever, (f.T @ y.inertia @ f).ravel()]
     armature = np.ascontiguousarray(model.armature, dtype=float)
     gravity = np.r_[model.gravity.linear, model.gravity.angular]
-    ptr = lib.fl_model_new(
-        nj, _ptr(parents), _ptr(placements), _ptr(inertias), _ptr(armature), _ptr(gravity)
-    )
+    ptr = lib.fl_model_new(nj, _ptr(parents), _ptr(placements), _ptr(inertias), _ptr(armature), _ptr(gravity))
     if not ptr:
         return None
     _handles[key] = ptr
@@ -299,6 +297,7 @@ def integrate_phase(
     """
     from gaitlab.forward import SimulationDiverged
     from gaitlab.synthesis import TRUNK_LIMIT_RAD, _check
+
     if _load() is None:
         return None
     handle = _handle(sm.model)

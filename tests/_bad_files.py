@@ -50,6 +50,25 @@ def corrupted_copy(source: Path, target: Path, start: int, length: int, seed: in
     return target
 
 
+def inverted_copy(source: Path, target: Path, start: int, seed: int) -> Path:
+    """``source`` with 32 seeded bytes in ``start`` .. ``start + 4096`` bit-inverted."""
+    data = bytearray(source.read_bytes())
+    for i in np.random.default_rng(seed).integers(start, start + 4096, 32):
+        data[i] ^= 0xFF
+    target.write_bytes(bytes(data))
+    return target
+
+
+def flipped_copy(source: Path, target: Path, start: int, count: int, seed: int) -> Path:
+    """``source`` with ``count`` seeded bytes in ``start`` .. ``start + 4096`` XOR-ed with seeded values."""
+    data = bytearray(source.read_bytes())
+    rng = np.random.default_rng(seed)
+    for i in rng.integers(start, start + 4096, count):
+        data[i] ^= int(rng.integers(1, 256))
+    target.write_bytes(bytes(data))
+    return target
+
+
 def drop_trc_column(source: Path, target: Path, column: int) -> Path:
     """``source`` with tab-separated field ``column`` removed from the coordinate and data lines."""
     lines = source.read_text().splitlines()

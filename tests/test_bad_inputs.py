@@ -24,7 +24,7 @@ from gaitlab.errors import AnthropometryError, FormatError, GapError, MarkerNotF
 from gaitlab.io import write_table_csv
 from gaitlab.kinematics import EventError
 from gaitlab.normal_gait import normal_gait
-from tests._bad_files import corrupted_copy, drop_trc_column, set_trc_units, truncated_copy
+from tests._bad_files import corrupted_copy, drop_trc_column, inverted_copy, set_trc_units, truncated_copy
 
 WALK_TRC = "bmc/walk1.trc"
 WALK_C3D = "kineticstoolkit/walk.c3d"
@@ -146,13 +146,6 @@ def _subject(folder: Path, text: str) -> None:
     (folder / "subject.json").write_text(text)
 
 
-def _flip_bytes(source: Path, target: Path, start: int, seed: int) -> None:
-    data = bytearray(source.read_bytes())
-    for i in np.random.default_rng(seed).integers(start, start + 4096, 32):
-        data[i] ^= 0xFF
-    target.write_bytes(bytes(data))
-
-
 # --- the corpus ------------------------------------------------------------------------------------
 
 
@@ -180,22 +173,22 @@ CASES: dict[str, Case] = {
     ),
     "c3d_cut_in_parameters": Case(
         lambda f, d: (f / "walk.c3d").write_bytes((d / WALK_C3D).read_bytes()[:600]),
-        FormatError, r"walk\.c3d: ezc3d cannot read it",
+        FormatError, r"walk\.c3d: byte 515: the parameter section declares 109 blocks \(512-56320\), the file has 600 bytes",
     ),
     "c3d_corrupted_parameters": Case(
         lambda f, d: corrupted_copy(d / WALK_C3D, f / "walk.c3d", start=512, length=2048),
-        FormatError, r"walk\.c3d: ezc3d cannot read it",
+        FormatError, r"walk\.c3d: byte 516: processor type 217, expected 84, 85 or 86",
     ),
     "c3d_wrong_magic_byte": Case(
         lambda f, d: (f / "walk.c3d").write_bytes(bytes([2, 0]) + (d / WALK_C3D).read_bytes()[2:]),
         FormatError, r"walk\.c3d: not a C3D file: header byte 2 is 0, expected 80",
     ),
     "c3d_flipped_marker_labels": Case(
-        lambda f, d: _flip_bytes(d / WALK_C3D, f / "walk.c3d", 1024, 2),
+        lambda f, d: inverted_copy(d / WALK_C3D, f / "walk.c3d", 1024, 2),
         MarkerNotFound, r"walk\.c3d: no known marker set matches .*missing markers RHEE",
     ),
     "c3d_flipped_units": Case(
-        lambda f, d: _flip_bytes(d / WALK_C3D, f / "walk.c3d", 512, 5),
+        lambda f, d: inverted_copy(d / WALK_C3D, f / "walk.c3d", 512, 73),
         FormatError, r"walk\.c3d: no units declared and no frame has two markers seen",
     ),
     "c3d_empty": Case(lambda f, d: (f / "walk.c3d").write_bytes(b""), FormatError, r"walk\.c3d: empty file", False),

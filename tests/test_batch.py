@@ -23,6 +23,7 @@ from gaitlab.io import read_angles_csv, read_table_csv, write_table_csv
 from gaitlab.kinematics import cut_cycles
 from gaitlab.normal_gait import normal_gait
 from gaitlab.pipeline import load_trial, subject_body, trial_inverse_dynamics
+from tests._bad_files import flipped_copy
 
 ROOT = Path(__file__).resolve().parent.parent
 RECORDS = ("manifest.json", "summary.csv")  # run records: differ between runs by design
@@ -211,34 +212,31 @@ def test_sigkill_mid_run_then_rerun_equals_an_uninterrupted_run(data_dir, tmp_pa
 # --- one bad trial never stops the others ---------------------------------------------------------
 
 
-def _flip(source: Path, target: Path, start: int, seed: int) -> None:
-    data = bytearray(source.read_bytes())
-    for i in np.random.default_rng(seed).integers(start, start + 4096, 32):
-        data[i] ^= 0xFF
-    target.write_bytes(bytes(data))
-
-
 def test_a_trial_that_crashes_its_worker_is_isolated(data_dir, tmp_path):
     data = tmp_path / "data"
     data.mkdir()
-    _flip(data_dir / "kineticstoolkit/Eb015pr.c3d", data / "crash.c3d", 512, 1)
-    for name in ("walk1", "walk2"):
-        for ext in (".trc", ".forces"):
-            (data / f"{name}{ext}").symlink_to(data_dir / "bmc" / f"{name}{ext}")
+    # ezc3d 1.7 segfaults on this file; gaitlab's layout check (skipped here) stops it first
+    flipped_copy(data_dir / "kineticstoolkit/Eb015pr.c3d", data / "crash.c3d", 512, 32, seed=28)
+    (data / "walk.c3d").symlink_to(data_dir / "kineticstoolkit" / "walk.c3d")
+    unchecked = {"check_layout": False}
     probe = subprocess.run(
-        [sys.executable, "-c", f"from gaitlab.io import read_c3d\ntry: read_c3d({str(data / 'crash.c3d')!r})\nexcept Exception: pass"],
+        [sys.executable, "-c", f"from gaitlab.io import read_c3d\ntry: read_c3d({str(data / 'crash.c3d')!r}, **{unchecked!r})\nexcept Exception: pass"],
         capture_output=True,
     )  # fmt: skip
-    crashes = probe.returncode < 0  # ezc3d 1.7 segfaults on this file; a fixed reader may not
-    summary = run_batch(data, tmp_path / "out", workers=2, mass_kg=70.0, progress=False)
+    crashes = probe.returncode < 0  # a fixed ezc3d may not crash
+    summary = run_batch(
+        data, tmp_path / "out", workers=2, mass_kg=70.0, reader_kwargs=unchecked, progress=False
+    )
     rows = {r.trial: r for r in summary.results}
-    assert rows["walk1"].status == rows["walk2"].status == "ok"
+    assert rows["walk"].status == "ok"
     assert rows["crash"].status == "failed"
     if crashes:
         assert rows["crash"].error == "WorkerCrashed"
         assert "crash.c3d: the worker process died after" in rows["crash"].message
-    else:
-        assert rows["crash"].error == "FormatError"
+    checked = run_batch(data, tmp_path / "checked", workers=2, mass_kg=70.0, progress=False)
+    row = next(r for r in checked.results if r.trial == "crash")
+    assert (row.status, row.error) == ("failed", "FormatError")
+    assert "crash.c3d: parameter record at byte 3350" in row.message
 
 
 def test_a_trial_over_its_time_limit_is_stopped(tmp_path):

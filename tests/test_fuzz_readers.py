@@ -192,3 +192,30 @@ def test_reader_survives_mutations_and_random_bytes(name):
             _check(read, target, content)
 
         run()
+
+
+# --- the C3D layout check: pure Python, so it may be fuzzed in process ------------------------------
+
+
+@pytest.fixture(scope="module")
+def c3d_bytes(data_dir: Path) -> bytes:
+    from gaitlab.io.c3d_layout import check_layout
+
+    raw = (data_dir / "kineticstoolkit" / "walk.c3d").read_bytes()
+    check_layout(Path("walk.c3d"), raw)  # the unflipped file passes
+    return raw
+
+
+@FUZZ
+@given(flips=st.lists(st.tuples(st.integers(0, 4607), st.integers(1, 255)), min_size=1, max_size=40))
+def test_c3d_layout_check_passes_or_names_the_fault(c3d_bytes: bytes, flips: list[tuple[int, int]]) -> None:
+    from gaitlab.errors import FormatError
+    from gaitlab.io.c3d_layout import check_layout
+
+    data = bytearray(c3d_bytes)
+    for at, value in flips:
+        data[at] ^= value
+    try:
+        check_layout(Path("fuzzed.c3d"), bytes(data))
+    except FormatError as exc:
+        assert str(exc).startswith("fuzzed.c3d: ")

@@ -119,8 +119,12 @@ def test_shared_model_is_built_once_per_body_and_thread() -> None:
     other = gaitlab.GaitModel.shared(gaitlab.build_body(81.0, 1.8))
     assert other is not a and other.right.total_mass_kg == pytest.approx(81.0)
     seen = []
-    thread = threading.Thread(target=lambda: seen.append(gaitlab.GaitModel.shared(gaitlab.build_body(80.0, 1.8))))
+    thread = threading.Thread(
+        target=lambda: seen.append(gaitlab.GaitModel.shared(gaitlab.build_body(80.0, 1.8)))
+    )
     thread.start()
     thread.join()
     assert seen[0] is not a  # each thread its own Pinocchio Data
-    np.testing.assert_allclose(seen[0].right.model.inertias[3].toDynamicParameters(), a.right.model.inertias[3].toDynamicParameters())
+    np.testing.assert_allclose(
+        seen[0].right.model.inertias[3].toDynamicParameters(), a.right.model.inertias[3].toDynamicParameters()
+    )

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +27,8 @@ from gaitlab.io.units import check_length_units, detect_length_unit, length_fact
 from tests._bad_files import (
     corrupted_copy,
     drop_trc_column,
+    flipped_copy,
+    inverted_copy,
     set_trc_units,
     truncated_copy,
     walker_points,
@@ -399,12 +403,47 @@ def test_truncated_c3d(data_dir, tmp_path):
 
 
 def test_corrupted_c3d(data_dir, tmp_path):
+    # a parameter section overwritten by noise: the layout check names the first bad byte
     path = corrupted_copy(
         data_dir / "kineticstoolkit/walk.c3d", tmp_path / "walk.c3d", start=512, length=2048
     )
-    with pytest.raises(FormatError, match=r"walk\.c3d: ezc3d cannot read it") as err:
+    with pytest.raises(FormatError, match=r"walk\.c3d: byte 516: processor type 217, expected 84, 85 or 86"):
+        read_c3d(path)
+    # a consistent layout that ezc3d still cannot read: its own error, chained
+    path = flipped_copy(data_dir / "kineticstoolkit/walk.c3d", tmp_path / "flipped.c3d", 512, 32, seed=17)
+    with pytest.raises(FormatError, match=r"flipped\.c3d: ezc3d cannot read it") as err:
         read_c3d(path)
     assert err.value.__cause__ is not None
+
+
+# Eb015pr.c3d with 32 bytes of its parameter section XOR-ed (seeded): ezc3d 1.7 segfaults on the
+# first two and loops for minutes on the third
+_CRASHERS = {
+    28: "parameter record at byte 3350 (oHANNEL): element type 2 / 186 dimensions",
+    32: "parameter record at byte 2789 (GEN_SCALE): element type 4 / 162 dimensions",
+    40: "parameter record at byte 623 (DESCRIPTIONS): element type -1 / 32 dimensions",
+}
+
+
+@pytest.mark.parametrize("seed", sorted(_CRASHERS))
+def test_c3d_that_crashes_ezc3d_is_a_clear_error(data_dir, tmp_path, seed: int):
+    path = flipped_copy(data_dir / "kineticstoolkit/Eb015pr.c3d", tmp_path / "broken.c3d", 512, 32, seed=seed)
+    # in a child process: were the check to let it through, ezc3d would take the test run down
+    probe = subprocess.run(
+        [sys.executable, "-c", f"from gaitlab.io import read_c3d\ntry: read_c3d({str(path)!r})\nexcept Exception as e: print(e)"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert probe.returncode == 0, probe.stderr
+    assert probe.stdout.strip() == f"{path}: {_CRASHERS[seed]}"
+
+
+def test_c3d_layout_check_accepts_every_real_file(data_dir):
+    from gaitlab.io.c3d_layout import check_layout
+
+    files = sorted(data_dir.rglob("*.c3d"))
+    assert files
+    for path in files:
+        check_layout(path)
 
 
 def test_trc_missing_column(data_dir, tmp_path):
@@ -445,3 +484,11 @@ def test_truncated_trc(data_dir, tmp_path):
         FormatError, match=r"header declares NumFrames=364 but 94 data rows were found \(truncated\?\)"
     ):
         read_trc(path)
+
+
+def test_c3d_error_names_the_file_once(data_dir, tmp_path):
+    # POINT:UNITS lost to the corruption and no frame to infer them from: a units error wrapped
+    path = inverted_copy(data_dir / "kineticstoolkit/walk.c3d", tmp_path / "walk.c3d", 512, seed=73)
+    with pytest.raises(FormatError, match="no units declared") as err:
+        read_c3d(path)
+    assert str(err.value) == f"{path}: no units declared and no frame has two markers seen to infer them from"

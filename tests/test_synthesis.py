@@ -167,7 +167,9 @@ def test_compiled_engine_walks_the_same(body: gaitlab.Body, reference: Reference
     if not fastloop.available():
         pytest.skip(f"compiled stepping loop unavailable: {fastloop.build_error()}")
     python = synthesize(body, reference, Backpack(mass_kg=10.0), steps=4, switching="event", engine="python")
-    compiled = synthesize(body, reference, Backpack(mass_kg=10.0), steps=4, switching="event", engine="compiled")
+    compiled = synthesize(
+        body, reference, Backpack(mass_kg=10.0), steps=4, switching="event", engine="compiled"
+    )
     assert (python.metadata["engine"], compiled.metadata["engine"]) == ("python", "compiled")
     np.testing.assert_allclose(compiled.angles_rad, python.angles_rad, atol=1e-9)
     np.testing.assert_allclose(compiled.torques_nm, python.torques_nm, atol=1e-6)

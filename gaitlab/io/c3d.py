@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from gaitlab.errors import FormatError, UnitsError
+from gaitlab.io.c3d_layout import check_layout as _check_layout
 from gaitlab.io.forces import cop_and_free_moment
 from gaitlab.io.units import (
     check_length_units,
@@ -98,12 +99,14 @@ def _declared_frames(path: Path) -> int | None:
     return last - first + 1
 
 
-def _open(path: Path, force_plates: bool) -> dict:
+def _open(path: Path, force_plates: bool, layout: bool = True) -> dict:
     if not path.is_file():
         raise FormatError(path, "no such file")
     if path.stat().st_size == 0:
         raise FormatError(path, "empty file")
     declared = _declared_frames(path)
+    if layout:
+        _check_layout(path)  # ezc3d crashes or hangs on some broken parameter sections
     ezc3d = _ezc3d()
     try:
         c3d = ezc3d.c3d(str(path), extract_forceplat_data=force_plates)
@@ -330,6 +333,7 @@ def read_c3d(
     force_plates: bool = True,
     analogs: bool = True,
     unloaded_threshold_n: float = 20.0,
+    check_layout: bool = True,
 ) -> Recording:
     """Read a C3D file.
 
@@ -340,6 +344,10 @@ def read_c3d(
         analogs: put the analog channels into ``metadata["analogs"]`` ({label: (Ta,) array}).
         unloaded_threshold_n: vertical force [N] below which a plate counts as unloaded (its
             centre of pressure is NaN).
+        check_layout: walk the header and parameter records first
+            (:func:`gaitlab.io.c3d_layout.check_layout`): ezc3d crashes the process or hangs on
+            some broken parameter sections. False skips it, for a file it rejects that ezc3d
+            still reads.
 
     Returns:
         A :class:`Recording`; metadata ``units``, ``units_source``, ``rate_hz``, ``first_frame``,
@@ -348,11 +356,12 @@ def read_c3d(
         ``other_events``, ``manufacturer``, and the analogs.
 
     Raises:
-        FormatError: ezc3d cannot read the file, it is truncated, empty or not a C3D file.
+        FormatError: ezc3d cannot read the file, it is truncated, empty, not a C3D file, or its
+            parameter records are inconsistent (the message names the byte).
         UnitsError: ``POINT:UNITS`` does not fit the size of the marker cloud.
     """
     path = Path(path)
-    c3d = _open(path, force_plates)
+    c3d = _open(path, force_plates, check_layout)
     params = c3d["parameters"]
     header = c3d["header"]["points"]
     rate = float(header["frame_rate"])
@@ -379,7 +388,7 @@ def read_c3d(
             unit, unit_source = detect_length_unit(raw[:, keep], str(path)), "detected"
         factors = np.array([length_factor(position_units.get(i, unit)) for i in keep])
     except UnitsError as exc:
-        raise FormatError(path, str(exc)) from exc
+        raise FormatError.wrap(path, exc) from exc
     points_m = raw[:, keep] * factors[None, :, None]
     check_length_units(points_m, unit, str(path))
 

@@ -179,7 +179,7 @@ def read_forces(
         l_factor = length_factor(length_unit, str(path))
         m_factor = moment_factor(moment_unit if moment_unit is not None else f"N{length_unit}", str(path))
     except UnitsError as exc:
-        raise FormatError(path, str(exc)) from exc
+        raise FormatError.wrap(path, exc) from exc
     if vertical_axis is None:
         # The plates' surface height is the one CoP coordinate that stays put under load.
         loaded = [cop_raw[p][np.linalg.norm(force[p], axis=1) >= unloaded_threshold_n] for p in plates]

@@ -105,7 +105,7 @@ def read_angles_csv(path: str | os.PathLike[str]) -> Trajectory:
     try:
         return Trajectory(time, stance, values, meta)
     except GaitlabError as exc:
-        raise FormatError(path, str(exc)) from exc
+        raise FormatError.wrap(path, exc) from exc
 
 
 def write_table_csv(

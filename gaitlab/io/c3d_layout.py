@@ -1,0 +1,108 @@
+"""Structural check of a C3D file's header and parameter section before ezc3d reads it (c3d → **c3d_layout**).
+
+ezc3d trusts the byte counts a C3D file declares; on some corrupted files it reads past its
+buffers and crashes the process, or loops for minutes. :func:`check_layout` walks the same
+records in pure Python first and raises :class:`~gaitlab.errors.FormatError` naming the byte
+at which the structure stops making sense, so a bad file is an error message and never a
+crash. It checks structure only (what ezc3d would follow blindly), not values.
+
+The layout (C3D file format, c3d.org): a 512-byte header block whose first byte is the block
+number of the parameter section and whose second is 0x50; the parameter section starts with
+four bytes (the third: its length in 512-byte blocks, the fourth: processor type 84 Intel,
+85 DEC, 86 MIPS), then records of groups and parameters, each: name length (signed, negative =
+locked), group id (negative: a group, positive: a parameter of that group), the name, a 16-bit
+offset to the next record counted from the offset field itself (0: the last record), then for
+a parameter: element type (-1 char, 1 byte, 2 int16, 4 float), dimension count (0-7), the
+dimensions, the data, a description length and the description; for a group the description.
+"""
+
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+from gaitlab.errors import FormatError
+
+__all__ = ["check_layout"]
+
+_BLOCK = 512
+_TYPES = {-1: 1, 1: 1, 2: 2, 4: 4}
+_PROCESSORS = {84: "<", 85: "<", 86: ">"}
+
+
+def check_layout(path: Path, raw: bytes | None = None) -> None:
+    """Raise :class:`FormatError` when the header or the parameter records are inconsistent."""
+    data = path.read_bytes() if raw is None else raw
+    if len(data) < _BLOCK:
+        raise FormatError(path, f"truncated C3D header: {len(data)} bytes, a header block has 512")
+    if data[1] != 0x50:
+        raise FormatError(path, f"not a C3D file: header byte 2 is {data[1]}, expected 80 (0x50)")
+    first = data[0]
+    start = (first - 1) * _BLOCK
+    if first < 2 or start + 4 > len(data):
+        raise FormatError(
+            path, f"header byte 1 puts the parameter section at block {first}, outside the file"
+        )
+    n_blocks, processor = data[start + 2], data[start + 3]
+    if processor not in _PROCESSORS:
+        raise FormatError(path, f"byte {start + 4}: processor type {processor}, expected 84, 85 or 86")
+    endian = _PROCESSORS[processor]
+    end = start + n_blocks * _BLOCK
+    if n_blocks == 0 or end > len(data):
+        raise FormatError(
+            path,
+            f"byte {start + 3}: the parameter section declares {n_blocks} blocks "
+            f"({start}-{end}), the file has {len(data)} bytes",
+        )
+    data_start = struct.unpack(endian + "H", data[16:18])[0]
+    if data_start != 0 and (data_start - 1) * _BLOCK < end:
+        raise FormatError(
+            path, f"header word 9: the data start at block {data_start}, inside the parameter section"
+        )
+    _check_records(path, data, start + 4, end, endian)
+
+
+def _check_records(path: Path, data: bytes, pos: int, end: int, endian: str) -> None:
+    groups: set[int] = set()
+    members: dict[int, int] = {}  # group id -> byte of a parameter that names it
+    while pos + 2 <= end:
+        n_name = abs(struct.unpack("b", data[pos : pos + 1])[0])
+        gid = struct.unpack("b", data[pos + 1 : pos + 2])[0]
+        if n_name == 0:
+            break  # an end marker
+        where = f"parameter record at byte {pos}"
+        name_end = pos + 2 + n_name
+        if name_end + 2 > end:
+            raise FormatError(path, f"{where}: its name runs past the parameter section")
+        raw_name = data[pos + 2 : name_end]
+        if gid == 0 or any(c < 32 or c == 127 for c in raw_name):  # control bytes: misaligned
+            raise FormatError(path, f"{where}: not a group or parameter name ({raw_name!r}, group id {gid})")
+        name = raw_name.decode("latin-1")
+        where = f"{where} ({name})"
+        offset = struct.unpack(endian + "h", data[name_end : name_end + 2])[0]
+        nxt = name_end + offset if offset > 0 else end
+        if offset < 0 or nxt > end:
+            raise FormatError(path, f"{where}: its next-record offset {offset} leaves the section")
+        body = name_end + 2
+        if gid > 0:  # a parameter: type, dimensions, data
+            if body + 2 > nxt:
+                raise FormatError(path, f"{where}: shorter than its own header")
+            kind = struct.unpack("b", data[body : body + 1])[0]
+            n_dims = data[body + 1]
+            if kind not in _TYPES or n_dims > 7:
+                raise FormatError(path, f"{where}: element type {kind} / {n_dims} dimensions")
+            count = 1
+            for d in data[body + 2 : body + 2 + n_dims]:
+                count *= d
+            body += 2 + n_dims + count * _TYPES[kind]
+            members.setdefault(gid, pos)
+        else:
+            groups.add(-gid)
+        if body + 1 > nxt or body + 1 + data[body] > nxt:
+            raise FormatError(path, f"{where}: its data and description run past the next record")
+        if offset == 0:
+            break
+        pos = nxt
+    for gid, at in members.items():
+        if gid not in groups:
+            raise FormatError(path, f"parameter record at byte {at}: group id {gid} names no group")
