@@ -37,7 +37,8 @@ from gaitlab.normal_gait import normal_gait
 from gaitlab.recording import Event, ForcePlate, Recording
 from gaitlab.reference import ReferenceGait
 from gaitlab.segments import TABLES, SegmentTable, get_table
-from gaitlab.synthesis import Synthesis, Tracking, synthesize
+from gaitlab.synthesis import Synthesis, synthesize
+from gaitlab.tracking import Tracking
 from gaitlab.trajectory import Trajectory
 from gaitlab.urdf import urdf_string, write_urdf
 

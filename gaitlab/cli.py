@@ -273,7 +273,8 @@ def _condition(a: argparse.Namespace) -> object:
 
 def cmd_synth(a: argparse.Namespace) -> int:
     from gaitlab.reference import ReferenceGait
-    from gaitlab.synthesis import Tracking, synthesize
+    from gaitlab.synthesis import synthesize
+    from gaitlab.tracking import Tracking
 
     t0 = time.perf_counter()
     body = _body(a)

@@ -21,7 +21,8 @@ from gaitlab.errors import GaitlabError
 from gaitlab.loads import AntalgicLimp, Backpack, Condition, Normal, StiffKnee, ThighLoad
 from gaitlab.model import GaitModel
 from gaitlab.reference import ReferenceGait
-from gaitlab.synthesis import Tracking, synthesize
+from gaitlab.synthesis import synthesize
+from gaitlab.tracking import Tracking
 from gaitlab.trajectory import Trajectory
 
 __all__ = [

@@ -1,6 +1,6 @@
 """Compiled RK4 inner loop for gait synthesis (synthesis → **fastloop** → _fastloop.cpp).
 
-:func:`integrate_phase` runs :func:`gaitlab.synthesis._integrate_phase` compiled (None when it can't):
+:func:`integrate_phase` runs :func:`gaitlab.stepping.integrate_phase` compiled (None when it can't):
 same arguments, same returned ``(qs, vs, taus)``, same
 :class:`~gaitlab.forward.SimulationDiverged` at the same time with the same message, but the
 RK4 stages and Pinocchio's ABA run in C++ (``_fastloop.cpp``) instead of one Python call per
@@ -40,8 +40,7 @@ _DEFINES = (
     "BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
     "BOOST_FUSION_INVOKE_MAX_ARITY=12",
 )
-_CHECK_EVERY = 10  # steps between divergence checks, as in gaitlab.synthesis
-_MARGIN = 1e-9  # pre-screen slack; gaitlab.synthesis._check has the last word
+_MARGIN = 1e-9  # pre-screen slack; gaitlab.stepping.check_fall has the last word
 
 _lib: Any = None
 _error: str | None = None
@@ -286,7 +285,7 @@ def integrate_phase(
     pivot: np.ndarray,
     hip_floor: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """:func:`gaitlab.synthesis._integrate_phase` in C++; None when the compiled core can't run it.
+    """:func:`gaitlab.stepping.integrate_phase` in C++; None when the compiled core can't run it.
 
     Args and returns as there: ``times`` (2n + 1,) every RK4 stage time [s]; ``tau_ff``,
     ``q_ref``, ``v_ref`` (2n + 1, 11) public order [N·m, rad, rad/s]; ``kp``, ``kd`` (11, 11)
@@ -296,7 +295,7 @@ def integrate_phase(
         SimulationDiverged: as the Python loop, at the same check time with the same message.
     """
     from gaitlab.forward import SimulationDiverged
-    from gaitlab.synthesis import TRUNK_LIMIT_RAD, _check
+    from gaitlab.stepping import CHECK_EVERY, TRUNK_LIMIT_RAD, check_fall
 
     if _load() is None:
         return None
@@ -320,14 +319,14 @@ def integrate_phase(
         return None
     first_bad = n + 1 if bad < 0 else int(bad)
     # the Python loop checks steps 0, 10, 20, ... < n: the fall checks on finite states first
-    checks = np.arange(0, min(first_bad, n), _CHECK_EVERY)
+    checks = np.arange(0, min(first_bad, n), CHECK_EVERY)
     if checks.size:
         trunk = qs[checks] @ trunk_w
         flagged = (np.abs(trunk) > TRUNK_LIMIT_RAD - _MARGIN) | (hip_z[checks] < hip_floor + _MARGIN)
         for k in checks[flagged]:
-            _check(sm, hip_id, qs[k][idx], pivot, hip_floor, times[2 * k])
+            check_fall(sm, hip_id, qs[k][idx], pivot, hip_floor, times[2 * k])
     if bad >= 0:
         # the state went non-finite at step `bad`: the next check (or the final one) sees it
-        nxt = -(-first_bad // _CHECK_EVERY) * _CHECK_EVERY
+        nxt = -(-first_bad // CHECK_EVERY) * CHECK_EVERY
         raise SimulationDiverged(times[2 * nxt] if nxt < n else times[-1], "state is no longer finite")
     return qs[:, idx], vs[:, idx], taus[:, idx]

@@ -19,120 +19,21 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from gaitlab.body import Body
 from gaitlab.errors import GaitlabError
-from gaitlab.forward import SimulationDiverged
-from gaitlab.joints import N_JOINTS, Stance
+from gaitlab.joints import Stance
 from gaitlab.loads import Condition, Normal
 from gaitlab.model import GaitModel
 from gaitlab.reference import ReferenceGait
-from gaitlab.trajectory import Trajectory, from_trunk_pitch, to_trunk_pitch
+from gaitlab.stepping import HIP_HEIGHT_FRACTION, integrate_phase
+from gaitlab.tracking import DEFAULT_TRACKING, Tracking
+from gaitlab.trajectory import Trajectory, from_trunk_pitch
 from gaitlab.walker import foot_points, switch_stance
 
 __all__ = ["DEFAULT_TRACKING", "Synthesis", "Tracking", "synthesize"]
 
 NORMAL = Normal()
-
-#: Limits beyond which a walk is called diverged.
-TRUNK_LIMIT_RAD = np.radians(60.0)
-HIP_HEIGHT_FRACTION = 0.5
-
-
-@dataclass(frozen=True)
-class Tracking:
-    """PD tracking gains per public joint.
-
-    Attributes:
-        kp_nm_per_rad: (11,) stiffness [N·m/rad].
-        kd_nms_per_rad: (11,) damping [N·m·s/rad].
-    """
-
-    kp_nm_per_rad: tuple[float, ...] = (0.0,) * N_JOINTS
-    kd_nms_per_rad: tuple[float, ...] = (0.0,) * N_JOINTS
-    frequency_hz: float | None = None
-    damping_ratio: float = 1.0
-    floor_nm_per_rad: float = 0.0
-
-    def gains(self, sm: Any, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(kp, kd), each (11, 11), at pose ``q`` of stance model ``sm``.
-
-        Fixed gains are diagonal. Modal gains (``frequency_hz`` set) are, at the phase's first
-        reference pose, K_p = ω² M − ∂G/∂q and K_d = 2ζω M: the stiffness first cancels the
-        toppling stiffness of gravity, then, linearised about the reference, every mode of the
-        tracking error has the natural frequency ``frequency_hz`` and damping ratio
-        ``damping_ratio``, however light (foot) or heavy (whole body) the joint's load.
-        """
-        kp, kd = np.diag(self.kp_nm_per_rad), np.diag(self.kd_nms_per_rad)
-        if self.frequency_hz is None:
-            return kp, kd
-        qm = sm.to_model(q)
-        mass = pin.crba(sm.model, sm.data, qm)
-        mass = np.triu(mass) + np.triu(mass, 1).T
-        mass = mass[np.ix_(sm.index, sm.index)]
-        eps = 1e-6
-        dgrav = np.empty((N_JOINTS, N_JOINTS))
-        for j in range(N_JOINTS):
-            step = np.zeros(N_JOINTS)
-            step[sm.index[j]] = eps
-            plus = pin.computeGeneralizedGravity(sm.model, sm.data, qm + step).copy()
-            minus = pin.computeGeneralizedGravity(sm.model, sm.data, qm - step).copy()
-            dgrav[:, j] = ((plus - minus) / (2 * eps))[sm.index]
-        omega = 2 * np.pi * self.frequency_hz
-        kp = kp + mass * omega**2 - 0.5 * (dgrav + dgrav.T)
-        kd = kd + mass * 2 * self.damping_ratio * omega
-        if self.floor_nm_per_rad > 0:
-            # light links (feet, hands) get at least this stiffness, damped for the inertia the
-            # joint sees with every other joint free (1 / (M^-1)_jj, the smallest it can see)
-            diag = 1.0 / np.diag(np.linalg.inv(mass))
-            kp = kp + np.diag(np.full(N_JOINTS, self.floor_nm_per_rad))
-            kd = kd + np.diag(2 * self.damping_ratio * np.sqrt(self.floor_nm_per_rad * diag))
-        return kp, kd
-
-    @classmethod
-    def modal(
-        cls, frequency_hz: float, damping_ratio: float = 1.0, floor_nm_per_rad: float = 20.0
-    ) -> Tracking:
-        """Gains that give every joint the natural frequency ``frequency_hz`` [Hz].
-
-        ``floor_nm_per_rad`` adds a minimum joint stiffness [N·m/rad] (with matching damping)
-        so that light links — feet, hands — are not left nearly free by inertia-scaled gains
-        when the replayed torques are interpolated from samples.
-        """
-        if not (frequency_hz > 0 and damping_ratio >= 0 and floor_nm_per_rad >= 0):
-            raise GaitlabError(
-                "need frequency_hz > 0, damping_ratio >= 0 and floor_nm_per_rad >= 0, got "
-                f"{frequency_hz}, {damping_ratio}, {floor_nm_per_rad}"
-            )
-        return cls(
-            frequency_hz=float(frequency_hz),
-            damping_ratio=float(damping_ratio),
-            floor_nm_per_rad=float(floor_nm_per_rad),
-        )
-
-    def __post_init__(self) -> None:
-        for name in ("kp_nm_per_rad", "kd_nms_per_rad"):
-            values = tuple(float(x) for x in np.broadcast_to(getattr(self, name), (N_JOINTS,)))
-            if any(x < 0 or not np.isfinite(x) for x in values):
-                raise GaitlabError(f"tracking gains must be finite and >= 0, got {name}={values}")
-            object.__setattr__(self, name, values)
-
-    @classmethod
-    def zero(cls) -> Tracking:
-        """Pure open-loop torque replay."""
-        return cls((0.0,) * N_JOINTS, (0.0,) * N_JOINTS)
-
-    @classmethod
-    def uniform(cls, kp: float, kd: float, arm_scale: float = 0.1) -> Tracking:
-        """Gain ``kp``/``kd`` on ground and leg joints, ``arm_scale`` times that on the arms."""
-        scale = np.array([1.0] * 7 + [arm_scale] * 4)
-        return cls(tuple(kp * scale), tuple(kd * scale))
-
-
-#: Default "neuromuscular stiffness": modal tracking at 2 Hz, critically damped, with a
-#: 20 N·m/rad floor.
-DEFAULT_TRACKING = Tracking.modal(2.0, 1.0)
 
 
 def _ro(a: np.ndarray) -> np.ndarray:
@@ -279,7 +180,7 @@ def synthesize(
         args = (sm, q, v, times, tau_ff, q_ref, v_ref, kp, kd, pivot, hip_floor)
         out = _compiled_phase(*args) if engine == "compiled" else None
         ran.add("python" if out is None else "compiled")
-        qs, vs, taus = _integrate_phase(*args) if out is None else out
+        qs, vs, taus = integrate_phase(*args) if out is None else out
         if event:
             stop = _heel_strike(model, stance, qs, pivot, floor_z, int(np.ceil(0.6 * planned / h)))
             if stop is None:
@@ -342,7 +243,7 @@ def _phase_inputs(
 
 
 def _compiled_phase(*args: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """:func:`_integrate_phase` in :mod:`gaitlab.fastloop`'s C++ loop; None when it cannot run."""
+    """:func:`gaitlab.stepping.integrate_phase` in :mod:`gaitlab.fastloop`'s C++ loop; None when it cannot run."""
     from gaitlab import fastloop
 
     return fastloop.integrate_phase(*args)
@@ -370,73 +271,6 @@ def _heel_strike(
             return k
         previous = z
     return None
-
-
-def _integrate_phase(
-    sm: Any,
-    q: np.ndarray,
-    v: np.ndarray,
-    times: np.ndarray,
-    tau_ff: np.ndarray,
-    q_ref: np.ndarray,
-    v_ref: np.ndarray,
-    kp: np.ndarray,
-    kd: np.ndarray,
-    pivot: np.ndarray,
-    hip_floor: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Classic RK4 over one stance phase; ``times`` holds every stage time (2n + 1 of them)."""
-    n = (times.size - 1) // 2
-    h = times[2] - times[0]
-    model, data, idx = sm.model, sm.data, sm.index
-    hip_id = model.getJointId(f"hip_{sm.stance[0]}")
-    # work in the model's own coordinate order: no reordering inside the loop
-    perm = np.empty(N_JOINTS, dtype=np.intp)
-    perm[idx] = np.arange(N_JOINTS)  # model index -> public index
-    ff, qr, vr = tau_ff[:, perm], q_ref[:, perm], v_ref[:, perm]
-    kpm, kdm = kp[np.ix_(perm, perm)], kd[np.ix_(perm, perm)]
-    q, v = q[perm], v[perm]
-    aba = pin.aba
-
-    def acc(j: int, qq: np.ndarray, vv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        tau = ff[j] + kpm @ (qr[j] - qq) + kdm @ (vr[j] - vv)
-        return aba(model, data, qq, vv, tau), tau
-
-    qs, vs, taus = np.empty((n + 1, N_JOINTS)), np.empty((n + 1, N_JOINTS)), np.empty((n + 1, N_JOINTS))
-    for k in range(n):
-        j = 2 * k
-        a1, taus[k] = acc(j, q, v)
-        qs[k], vs[k] = q, v
-        if k % 10 == 0:
-            if not (np.isfinite(q).all() and np.isfinite(v).all()):
-                raise SimulationDiverged(times[j], "state is no longer finite")
-            _check(sm, hip_id, q[idx], pivot, hip_floor, times[j])
-        q2, v2 = q + h / 2 * v, v + h / 2 * a1
-        a2, _ = acc(j + 1, q2, v2)
-        q3, v3 = q + h / 2 * v2, v + h / 2 * a2
-        a3, _ = acc(j + 1, q3, v3)
-        q4, v4 = q + h * v3, v + h * a3
-        a4, _ = acc(j + 2, q4, v4)
-        q = q + h / 6 * (v + 2 * v2 + 2 * v3 + v4)
-        v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
-    if not (np.isfinite(q).all() and np.isfinite(v).all()):
-        raise SimulationDiverged(times[-1], "state is no longer finite")
-    _, taus[n] = acc(2 * n, q, v)
-    qs[n], vs[n] = q, v
-    return qs[:, idx], vs[:, idx], taus[:, idx]
-
-
-def _check(sm: Any, hip_id: int, q: np.ndarray, pivot: np.ndarray, hip_floor: float, t: float) -> None:
-    """Raise :class:`SimulationDiverged` when the walker has fallen."""
-    trunk = to_trunk_pitch(q[None], np.array([sm.stance]))[0, 0]
-    if abs(trunk) > TRUNK_LIMIT_RAD:
-        raise SimulationDiverged(t, f"trunk pitch {np.degrees(trunk):.0f} deg is past ±60 deg")
-    pin.forwardKinematics(sm.model, sm.data, sm.to_model(q))
-    hip_z = sm.data.oMi[hip_id].translation[2]  # above the stance pivot (the world floor may drift)
-    if hip_z < hip_floor:
-        raise SimulationDiverged(
-            t, f"hips {hip_z:.2f} m above the stance pivot, below half the leg length ({2 * hip_floor:.2f} m)"
-        )
 
 
 def _resample(pieces: list, rate_hz: float) -> tuple[np.ndarray, ...]:

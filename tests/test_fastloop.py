@@ -9,14 +9,10 @@ import gaitlab
 from gaitlab import fastloop
 from gaitlab.forward import SimulationDiverged
 from gaitlab.reference import ReferenceGait
-from gaitlab.synthesis import (
-    DEFAULT_TRACKING,
-    HIP_HEIGHT_FRACTION,
-    NORMAL,
-    Tracking,
-    _integrate_phase,
-    _schedule,
-)
+from gaitlab.stepping import HIP_HEIGHT_FRACTION
+from gaitlab.stepping import integrate_phase as python_phase
+from gaitlab.synthesis import NORMAL, _schedule
+from gaitlab.tracking import DEFAULT_TRACKING, Tracking
 from gaitlab.trajectory import from_trunk_pitch
 
 pytestmark = pytest.mark.skipif(
@@ -42,7 +38,7 @@ def reference(model: gaitlab.GaitModel) -> ReferenceGait:
 
 
 def _phase_args(body, model, reference, stance: str, tracking: Tracking) -> tuple:
-    """The arguments ``synthesize`` hands ``_integrate_phase`` for the first ``stance`` phase."""
+    """The arguments ``synthesize`` hands ``python_phase`` for the first ``stance`` phase."""
     r0, r1, _ = next(p for p in _schedule(reference, 2) if p[2] == stance)
     sm = model[stance]
     n = max(1, int(np.ceil((r1 - r0) / STEP_S - 1e-9)))
@@ -69,7 +65,7 @@ def _failure(fn, args: tuple) -> str:
 @pytest.mark.parametrize("tracking", [Tracking.zero(), DEFAULT_TRACKING], ids=["zero", "modal"])
 def test_compiled_phase_equals_python(body, model, reference, stance: str, tracking: Tracking) -> None:
     args = _phase_args(body, model, reference, stance, tracking)
-    expected = _integrate_phase(*args)
+    expected = python_phase(*args)
     got = fastloop.integrate_phase(*args)
     assert got is not None
     for name, e, g in zip(("qs", "vs", "taus"), expected, got):
@@ -84,7 +80,7 @@ def test_non_finite_state_raises_at_the_same_check(body, model, reference) -> No
     tau_ff = args[4].copy()
     tau_ff[45:, 3] = np.inf  # from step 22 on: the state is non-finite from step 23
     args[4] = tau_ff
-    expected = _failure(_integrate_phase, tuple(args))
+    expected = _failure(python_phase, tuple(args))
     assert "state is no longer finite" in expected
     assert _failure(fastloop.integrate_phase, tuple(args)) == expected
 
@@ -92,7 +88,7 @@ def test_non_finite_state_raises_at_the_same_check(body, model, reference) -> No
 def test_non_finite_start_raises_at_the_start(body, model, reference) -> None:
     args = list(_phase_args(body, model, reference, "right", Tracking.zero()))
     args[1] = np.full(11, np.nan)
-    expected = _failure(_integrate_phase, tuple(args))
+    expected = _failure(python_phase, tuple(args))
     assert _failure(fastloop.integrate_phase, tuple(args)) == expected
     assert f"t = {args[3][0]:.4f} s" in expected
 
@@ -105,7 +101,7 @@ def test_fall_raises_the_same_message(body, model, reference, joint: str, reason
     push = np.zeros(11)
     push[gaitlab.joint_index(joint)] = 200.0  # N·m: the trunk topples or the knee folds
     args[4] = args[4] + push
-    expected = _failure(_integrate_phase, tuple(args))
+    expected = _failure(python_phase, tuple(args))
     assert reason in expected
     assert _failure(fastloop.integrate_phase, tuple(args)) == expected
 
