@@ -83,15 +83,15 @@ def _schedule(reference: ReferenceGait, steps: int) -> list[tuple[float, float, 
             raise GaitlabError(f"the reference has {len(phases)} stance phases, {steps} steps were asked")
         return phases[:steps]  # type: ignore[return-value]
     period = reference.period_s
-    out = []
+    out: list[tuple[float, float, Stance]] = []
     k = 0
     while len(out) < steps:
         base = (k // len(bounds)) * period
         t0, s = bounds[k % len(bounds)]
         t1 = bounds[(k + 1) % len(bounds)][0] + (period if (k + 1) % len(bounds) == 0 else 0.0)
-        out.append((base + t0, base + t1, s))
+        out.append((base + t0, base + t1, s))  # type: ignore[arg-type]  # a stance label
         k += 1
-    return out  # type: ignore[return-value]
+    return out
 
 
 def synthesize(
@@ -170,7 +170,8 @@ def synthesize(
         h = duration / n  # land exactly on the switch
         stage = h * np.arange(2 * n + 1) / 2  # every RK4 stage time, from the phase start
         times = t_sim + stage
-        key = (stance, _phase_of(r0, reference.period_s), n, c) if reuse else None
+        period = reference.period_s
+        key = (stance, _phase_of(r0, period), n, c) if reuse and period is not None else None
         inputs = prepared.get(key) if key else None
         if inputs is None:
             inputs = _phase_inputs(body, reference, condition, tracking, sm, times, r0 + stage / c, c)
@@ -191,7 +192,7 @@ def synthesize(
         q, v = qs[-1].copy(), vs[-1].copy()
         pieces.append((stance, times[::2][: len(qs)], qs, vs, taus, pivot.copy()))
         t_sim += duration
-    out = _resample(pieces, rate_hz)
+    columns = _resample(pieces, rate_hz)
     meta = {
         "synthetic": True,
         "reference": dict(reference.metadata),
@@ -211,7 +212,7 @@ def synthesize(
         **dict(metadata or {}),
     }
     meta["step_s"] = step_s
-    return Synthesis(*out, metadata=meta)
+    return Synthesis(*columns, metadata=meta)
 
 
 def _phase_of(t: float, period: float) -> float:
@@ -273,7 +274,9 @@ def _heel_strike(
     return None
 
 
-def _resample(pieces: list, rate_hz: float) -> tuple[np.ndarray, ...]:
+def _resample(
+    pieces: list, rate_hz: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Uniform output at ``rate_hz``: cubic Hermite on (q, v) within each phase, v and torques linear.
 
     One pass over all phases' samples end to end: a grid instant on a switch belongs to the
