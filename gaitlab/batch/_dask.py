@@ -1,0 +1,56 @@
+"""Trials as tasks on a Dask cluster: the ``scheduler=`` path of :func:`~gaitlab.batch.run_batch`.
+
+``distributed`` is imported only here, and only when a scheduler is given (``pip install
+'gaitlab[dask]'``). The tasks run :func:`~gaitlab.batch.trial.process_trial` on workers that see
+the data folder at the same path; a task that fails for the cluster's sake (a killed worker, a
+lost connection) becomes a :class:`~gaitlab.batch.WorkerCrashed` row. There is no per-trial time
+limit on this path.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable
+from typing import Any
+
+from gaitlab.batch._errors import BatchError, WorkerCrashed
+from gaitlab.batch.trial import TrialOutcome, _Job, _Report, process_trial
+
+
+def _distributed(scheduler: str) -> Any:
+    """The ``distributed`` module, or a BatchError saying how to install it."""
+    try:
+        import distributed
+    except ImportError as exc:
+        raise BatchError(
+            f"scheduler={scheduler!r} needs Dask distributed: pip install 'gaitlab[dask]' "
+            "(or pip install 'dask[distributed]')"
+        ) from exc
+    return distributed
+
+
+def _connect(scheduler: str) -> Any:
+    """A Dask client of the scheduler at ``scheduler``, or a BatchError."""
+    distributed = _distributed(scheduler)
+    try:
+        return distributed.Client(scheduler, set_as_default=False, timeout=30)
+    except (OSError, TimeoutError) as exc:
+        raise BatchError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}") from exc
+
+
+def _run_dask(client: Any, data_dir: str, jobs: Iterable[_Job], report: _Report) -> None:
+    from distributed import as_completed
+
+    futures = {
+        client.submit(
+            process_trial, data_dir, inputs, params, key=f"gaitlab-trial-{k}-{time.time_ns()}", pure=False
+        ): inputs
+        for k, (inputs, params) in enumerate(jobs)
+    }
+    for future in as_completed(futures, loop=client.loop):
+        inputs = futures[future]
+        try:
+            report(future.result())
+        except Exception as exc:  # noqa: BLE001 - KilledWorker, lost connections, ...
+            crash = WorkerCrashed(f"{inputs.path}: the Dask task failed ({type(exc).__name__}: {exc})")
+            report(TrialOutcome(inputs.name, False, error=type(crash).__name__, message=str(crash)))
