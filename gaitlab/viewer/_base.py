@@ -1,0 +1,34 @@
+"""The viewer's error and its one door to meshcat (below world, scene, export and live).
+
+Every other viewer module reaches meshcat through :func:`_meshcat`, so ``import gaitlab`` and
+``import gaitlab.viewer`` work without it and only drawing a scene asks for it, with the
+``pip install`` hint in the error. This is the only place in gaitlab that imports meshcat.
+"""
+
+from __future__ import annotations
+
+import warnings
+from functools import cache
+from typing import Any
+
+from gaitlab.errors import GaitlabError
+
+
+class ViewerError(GaitlabError, RuntimeError):
+    """meshcat is missing, its server did not answer, or a walk cannot be drawn."""
+
+
+@cache
+def _meshcat() -> Any:
+    """meshcat, imported on first use (an optional part: ``pip install meshcat``)."""
+    try:
+        with warnings.catch_warnings():
+            # meshcat 0.3.2 imports pyzmq's deprecated zmq.eventloop.ioloop; nothing of ours
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat
+            import meshcat.animation
+            import meshcat.geometry
+            import meshcat.visualizer
+    except ImportError as exc:
+        raise ViewerError(f"the viewer needs meshcat: pip install meshcat ({exc})") from exc
+    return meshcat
