@@ -3,13 +3,17 @@
 :class:`StanceModel` wraps a ``pinocchio.Model`` built from the generated URDF together with
 the index map between the public joint order (:data:`gaitlab.joints.JOINTS`) and the model's
 own ``q``. :class:`GaitModel` holds the right- and left-stance models of one :class:`Body`.
-Only this module and :mod:`gaitlab.dynamics` import Pinocchio.
+Pinocchio is imported here and in the rigid-body dynamics modules (:mod:`gaitlab.dynamics`,
+:mod:`gaitlab.forward`, :mod:`gaitlab.contact`, :mod:`gaitlab.measured`,
+:mod:`gaitlab.tracking`, :mod:`gaitlab.stepping`, :mod:`gaitlab.fastloop`); the layers above
+(stance switching, synthesis, the viewer) reach placements through :class:`ChainModel`.
 """
 
 from __future__ import annotations
 
 import threading
 from collections import OrderedDict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -87,6 +91,7 @@ class ChainModel:
     data: Any = field(repr=False)
     index: np.ndarray = field(repr=False)
     _pools: dict[int, Any] = field(default_factory=dict, repr=False)
+    _ids: dict[str, int] = field(default_factory=dict, repr=False)
 
     @classmethod
     def from_chain(cls, spec: ChainSpec, coordinates: tuple[str, ...], **kw: Any) -> Any:
@@ -104,6 +109,37 @@ class ChainModel:
     @property
     def n_coordinates(self) -> int:
         return len(self.coordinates)
+
+    def _id(self, kind: str, name: str) -> int:
+        key = f"{kind}:{name}"
+        if key not in self._ids:
+            exists = self.model.existFrame(name) if kind == "frame" else self.model.existJointName(name)
+            if not exists:
+                raise ModelError(f"model {self.model.name!r} has no {kind} {name!r}")
+            get = self.model.getFrameId if kind == "frame" else self.model.getJointId
+            self._ids[key] = int(get(name))
+        return self._ids[key]
+
+    def frame_placements(self, q: np.ndarray, names: Sequence[str]) -> np.ndarray:
+        """(len(names), 4, 4) placements of the named link frames at coordinates ``q``, relative
+        to the model's root [m]."""
+        pin.framesForwardKinematics(self.model, self.data, self.to_model(q))
+        return np.array([self.data.oMf[self._id("frame", n)].homogeneous for n in names])
+
+    def joint_placements(self, q: np.ndarray, names: Sequence[str]) -> np.ndarray:
+        """(len(names), 4, 4) placements of the named joints' frames at ``q``, relative to the root [m]."""
+        pin.forwardKinematics(self.model, self.data, self.to_model(q))
+        return np.array([self.data.oMi[self._id("joint", n)].homogeneous for n in names])
+
+    def link_coms(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """Each link's centre of mass (3,) at ``q``, relative to the root [m], by link name."""
+        pin.forwardKinematics(self.model, self.data, self.to_model(q))
+        out = {}
+        for frame in self.model.frames:
+            if frame.type == pin.FrameType.BODY and frame.name != "floor":
+                jid = frame.parentJoint
+                out[frame.name] = self.data.oMi[jid].act(self.model.inertias[jid].lever)
+        return out
 
     def to_model(self, values: np.ndarray) -> np.ndarray:
         """Values (..., n) in :attr:`coordinates` order → model order, for q, v, a or τ alike."""

@@ -12,7 +12,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-import pinocchio as pin
 
 from gaitlab.joints import N_JOINTS, Stance, other_side
 from gaitlab.model import GaitModel, StanceModel
@@ -42,12 +41,12 @@ def foot_points(gm: GaitModel, stance: Stance, q: np.ndarray) -> dict[str, np.nd
     """
     sm = gm[stance]
     body = gm.body
-    pin.framesForwardKinematics(sm.model, sm.data, sm.to_model(q))
+    feet = dict(zip(("r", "l"), sm.frame_placements(q, ("foot_r", "foot_l"))))
     out = {}
     s = stance[0]
     for side in ("r", "l"):
         # the stance foot's frame is at its pivot; the swing foot's at its ankle
-        frame = sm.data.oMf[sm.model.getFrameId(f"foot_{side}")]
+        frame = feet[side]
         origin = (
             np.array([-body.ground_pivot_m, 0.0, body.ankle_height_m - body.ground_pivot_height_m])
             if side == s
@@ -59,20 +58,14 @@ def foot_points(gm: GaitModel, stance: Stance, q: np.ndarray) -> dict[str, np.nd
             "pivot": origin + [body.ground_pivot_m, 0.0, body.ground_pivot_height_m - body.ankle_height_m],
         }
         for name, point in local.items():
-            out[f"{name}_{side}"] = frame.act(point)[[0, 2]]
+            out[f"{name}_{side}"] = (frame[:3, :3] @ point + frame[:3, 3])[[0, 2]]
     return out
 
 
 def world_link_positions(sm: StanceModel, q: np.ndarray, pivot: np.ndarray) -> dict[str, np.ndarray]:
     """World (x, z) of every link's centre of mass, the stance pivot at ``pivot`` (x, z)."""
-    pin.forwardKinematics(sm.model, sm.data, sm.to_model(q))
-    out = {}
-    for _fid, frame in enumerate(sm.model.frames):
-        if frame.type == pin.FrameType.BODY and frame.name != "floor":
-            jid = frame.parentJoint
-            com = sm.data.oMi[jid].act(sm.model.inertias[jid].lever)
-            out[frame.name] = com[[0, 2]] + np.asarray(pivot, dtype=float)
-    return out
+    pivot = np.asarray(pivot, dtype=float)
+    return {name: com[[0, 2]] + pivot for name, com in sm.link_coms(q).items()}
 
 
 def switch_stance(

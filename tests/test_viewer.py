@@ -383,3 +383,15 @@ def test_browser_plays_the_exported_walk(
     _assert_scene(late)
     changed = (np.abs(early - late).max(axis=2) > 30).mean()
     assert changed > 0.005, f"only {changed:.2%} of the pixels changed between 0.5 s and 2.5 s"
+
+
+def test_quaternions_equal_eigens_with_the_same_sign() -> None:
+    import pinocchio as pin
+
+    from gaitlab.viewer.scene import _quaternion
+
+    rng = np.random.default_rng(3)
+    rotations = [pin.utils.rpyToMatrix(*rng.uniform(-np.pi, np.pi, 3)) for _ in range(2000)]
+    rotations += [pin.utils.rotate("y", a) for a in np.linspace(-np.pi, np.pi, 361)]  # all branches
+    for r in rotations:
+        np.testing.assert_allclose(_quaternion(r), pin.Quaternion(r).coeffs(), rtol=0, atol=1e-15)

@@ -15,7 +15,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from gaitlab.body import LINKS
 from gaitlab.chain import stance_chain
@@ -42,6 +41,34 @@ def _rotation_x(angle: float) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
     m[1:3, 1:3] = [[c, -s], [s, c]]
     return m
+
+
+def _rotation_y(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _quaternion(r: np.ndarray) -> list[float]:
+    """(x, y, z, w) of the rotation matrix ``r`` (3, 3): Shepperd's method, the branch on the
+    largest of the trace and the diagonal (as Eigen chooses, so the same sign)."""
+    trace = r[0, 0] + r[1, 1] + r[2, 2]
+    q = np.empty(4)
+    if trace > 0:
+        t = np.sqrt(trace + 1.0)
+        q[3] = 0.5 * t
+        t = 0.5 / t
+        q[0], q[1], q[2] = (r[2, 1] - r[1, 2]) * t, (r[0, 2] - r[2, 0]) * t, (r[1, 0] - r[0, 1]) * t
+        return q.tolist()
+    i = 1 if r[1, 1] > r[0, 0] else 0
+    i = 2 if r[2, 2] > r[i, i] else i
+    j, k = (i + 1) % 3, (i + 2) % 3
+    t = np.sqrt(r[i, i] - r[j, j] - r[k, k] + 1.0)
+    q[i] = 0.5 * t
+    t = 0.5 / t
+    q[3] = (r[k, j] - r[j, k]) * t
+    q[j] = (r[j, i] + r[i, j]) * t
+    q[k] = (r[k, i] + r[i, k]) * t
+    return q.tolist()
 
 
 def _colour(rgba: Sequence[float]) -> int:
@@ -105,7 +132,7 @@ def _draw_walker(vis: Any, anim: Any, walk: _Walk, root: str, rgba: tuple | None
         shift = np.array([offsets[str(s)][link] for s in walk.stance])
         placement = walk.frames[link]
         position = placement[:, :3, 3] + np.einsum("tij,tj->ti", placement[:, :3, :3], shift)
-        quats = [pin.Quaternion(r).coeffs().tolist() for r in placement[:, :3, :3]]  # x, y, z, w
+        quats = [_quaternion(r) for r in placement[:, :3, :3]]
         _track(anim, node.path, walk.rate_hz, keys, "position", "vector3", position.tolist())
         _track(anim, node.path, walk.rate_hz, keys, "quaternion", "quaternion", quats)
 
@@ -128,8 +155,7 @@ def _draw_grf(vis: Any, anim: Any, walk: _Walk, grf: Any) -> None:
     # three.js cylinders run along y: turn y onto z (about x), then pitch about y
     quats = []
     for p in pitch:
-        r = pin.utils.rotate("y", float(p)) @ pin.utils.rotate("x", np.pi / 2)
-        quats.append(pin.Quaternion(r).coeffs().tolist())
+        quats.append(_quaternion(_rotation_y(float(p)) @ _rotation_x(np.pi / 2)[:3, :3]))
     scale = np.column_stack([np.ones_like(length), length, np.ones_like(length)])
     material = geometry.MeshPhongMaterial(color=0x2CA02C)
     vis["grf/shaft"].set_object(geometry.Cylinder(1.0, 0.015), material)

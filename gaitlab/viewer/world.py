@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 import gaitlab.loads as loads
 from gaitlab.body import LINKS, Body, build_body, segment_kind
@@ -88,12 +87,9 @@ def frames_world(
     out = {link: np.empty((time.size, 4, 4)) for link in LINKS}
     for side in STANCES:
         sm = gait_model[side]
-        frame_ids = {link: sm.model.getFrameId(link) for link in LINKS}
-        rows = np.flatnonzero(st == side)
-        for k, q in zip(rows, sm.to_model(angles[rows])):
-            pin.framesForwardKinematics(sm.model, sm.data, q)
-            for link, fid in frame_ids.items():
-                out[link][k] = sm.data.oMf[fid].homogeneous
+        for k in np.flatnonzero(st == side):
+            for link, placement in zip(LINKS, sm.frame_placements(angles[k], LINKS)):
+                out[link][k] = placement
     for placement in out.values():
         placement[:, 0, 3] += pivot[:, 0]
         placement[:, 2, 3] += pivot[:, 1]
@@ -188,14 +184,15 @@ def _proximal_offsets(model: GaitModel) -> dict[str, dict[str, np.ndarray]]:
     out: dict[str, dict[str, np.ndarray]] = {}
     for side in STANCES:
         sm = model[side]
-        pin.framesForwardKinematics(sm.model, sm.data, np.zeros(sm.model.nq))
+        zero = np.zeros(sm.n_coordinates)
+        frames = dict(zip(LINKS, sm.frame_placements(zero, LINKS)))
         out[side] = {}
         for link in LINKS:
             offset = np.zeros(3)
             if link != "trunk":
-                joint = sm.model.getJointId(f"{_PROXIMAL_JOINT[segment_kind(link)]}_{link[-1]}")
+                joint = f"{_PROXIMAL_JOINT[segment_kind(link)]}_{link[-1]}"
                 # at q = 0 every frame is aligned with the world, so world offsets are local ones
-                offset = sm.data.oMi[joint].translation - sm.data.oMf[sm.model.getFrameId(link)].translation
+                offset = sm.joint_placements(zero, (joint,))[0, :3, 3] - frames[link][:3, 3]
                 offset[1] = 0.0  # the stance hip joint sits mid-pelvis; the thigh frame has its y
             out[side][link] = offset
     return out
