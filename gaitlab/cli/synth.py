@@ -1,0 +1,206 @@
+"""``gaitlab synth`` and ``gaitlab play``: synthesize a walk under a load or a limp, and watch a
+walk (top layer: calls the public API only).
+
+``synth`` turns a reference walk (the built-in normal gait, or the inverse dynamics of an angles
+CSV) into a :class:`~gaitlab.reference.ReferenceGait`, simulates it under the chosen condition
+(:mod:`gaitlab.loads`) with :func:`~gaitlab.synthesis.synthesize`, and writes the angles and
+torques as CSV tables whose comments hold the spec. ``play`` animates an angles CSV, measured or
+synthesized, in :mod:`gaitlab.viewer` (meshcat), or exports it as one self-contained HTML file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+import gaitlab
+from gaitlab.cli._common import add_body_args, add_output_args, add_smoothing_args, body_from, smoothing_from
+
+
+def add_synth(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("synth", help="synthesize walking under a load or limp from normal torques")
+    p.add_argument(
+        "reference",
+        type=Path,
+        nargs="?",
+        default=None,
+        metavar="REFERENCE.csv",
+        help="normal walking angles CSV (default: the built-in normal gait)",
+    )
+    p.add_argument(
+        "--condition", choices=("normal", "backpack", "thigh", "limp", "stiff-knee"), default="normal"
+    )
+    p.add_argument(
+        "--load",
+        default=None,
+        metavar="KG|%BW",
+        help="backpack or thigh load: kg, or e.g. '20%%' of body weight",
+    )
+    p.add_argument(
+        "--severity", type=float, default=None, metavar="S", help="limp severity 0-1 (default 0.5)"
+    )
+    p.add_argument(
+        "--side", choices=("right", "left"), default="right", help="painful / stiff side (default right)"
+    )
+    p.add_argument("--steps", type=int, default=10, metavar="N", help="single-support steps (default 10)")
+    p.add_argument(
+        "--frequency",
+        type=float,
+        default=2.0,
+        metavar="HZ",
+        help="tracking natural frequency, 0 = open loop (default 2)",
+    )
+    p.add_argument(
+        "--damping", type=float, default=1.0, metavar="ZETA", help="tracking damping ratio (default 1)"
+    )
+    p.add_argument("--step", type=float, default=1e-3, metavar="S", help="RK4 step [s] (default 0.001)")
+    p.add_argument("--rate", type=float, default=100.0, metavar="HZ", help="output rate (default 100)")
+    p.add_argument("--periodic", action="store_true", help="the reference CSV is one periodic stride")
+    p.add_argument(
+        "--switching",
+        choices=("event", "schedule"),
+        default="event",
+        help="heel strike when the swing heel reaches the floor (default), or at the reference's times",
+    )
+    add_body_args(p)
+    add_smoothing_args(p)
+    add_output_args(p, "OUT.csv")
+    p.set_defaults(func=cmd_synth)
+
+
+def _condition(a: argparse.Namespace) -> object:
+    from gaitlab import loads
+
+    load = a.load
+    if a.condition == "normal":
+        return loads.Normal()
+    if a.condition == "backpack":
+        if load is None:
+            return loads.Backpack()
+        if load.endswith("%"):
+            return loads.Backpack(percent_body_weight=float(load[:-1]))
+        return loads.Backpack(mass_kg=float(load))
+    if a.condition == "thigh":
+        return loads.ThighLoad() if load is None else loads.ThighLoad(mass_kg=float(load.rstrip("kg")))
+    severity = 0.5 if a.severity is None else a.severity
+    if a.condition == "limp":
+        return loads.AntalgicLimp(severity=severity, side=a.side)
+    return loads.StiffKnee(severity=severity, side=a.side)
+
+
+def cmd_synth(a: argparse.Namespace) -> int:
+    from gaitlab.reference import ReferenceGait
+    from gaitlab.synthesis import synthesize
+    from gaitlab.tracking import Tracking
+
+    t0 = time.perf_counter()
+    body = body_from(a)
+    model = gaitlab.GaitModel.from_body(body)
+    if a.reference is None:
+        reference = ReferenceGait.from_normal_gait(model)
+        source = "built-in normal gait (fitted)"
+    else:
+        measured = gaitlab.read_angles_csv(a.reference)
+        result = gaitlab.inverse_dynamics(model, measured, smoothing_from(a))
+        reference = ReferenceGait.from_inverse_dynamics(result, periodic=a.periodic)
+        source = str(a.reference)
+    condition = _condition(a)
+    tracking = Tracking.zero() if a.frequency == 0 else Tracking.modal(a.frequency, a.damping)
+    walk = synthesize(
+        body,
+        reference,
+        condition,
+        steps=a.steps,
+        tracking=tracking,
+        step_s=a.step,
+        rate_hz=a.rate,
+        switching=a.switching,
+    )  # type: ignore[arg-type]
+    spec = walk.metadata["spec"]
+    comments = {"synthetic": "true", "spec": json.dumps(spec), "reference": source, "units": "rad"}
+    out = Path(a.output)
+    gaitlab.write_table_csv(out, walk.time_s, walk.stance, walk.angles_rad, comments=comments)
+    torques_path = out.with_name(out.stem + "_torques" + out.suffix)
+    gaitlab.write_table_csv(
+        torques_path, walk.time_s, walk.stance, walk.torques_nm, comments={**comments, "units": "N·m"}
+    )
+    if a.plot is not None:
+        from gaitlab.plots import plot_comparison
+
+        ref_q = np.array([reference.state_at(t, s)[0] for t, s in zip(walk.time_s, walk.stance)])
+        plot_comparison(
+            walk.time_s,
+            walk.stance,
+            walk.angles_rad,
+            ref_q,
+            a.plot,
+            labels=(f"synthesized ({spec['condition']})", "reference (normal)"),
+            title=f"Synthesized {spec['condition']} walk vs its reference",
+            scale=180 / np.pi,
+            ylabel="deg",
+        )
+    switches = np.flatnonzero(walk.stance[1:] != walk.stance[:-1]) + 1
+    print(
+        f"gaitlab synth: {spec['condition']} walk, {a.steps} steps, {walk.time_s[-1]:.2f} s simulated "
+        f"in {time.perf_counter() - t0:.2f} s; reference: {source}"
+    )
+    print(f"  spec: {json.dumps(spec)}")
+    print(
+        f"  progressed {walk.pivot_m[-1, 0]:.2f} m; stance switches at "
+        + ", ".join(f"{walk.time_s[k]:.2f}" for k in switches)
+        + " s"
+    )
+    print(f"  wrote {out}, {torques_path}" + (f", {a.plot}" if a.plot else ""))
+    return 0
+
+
+def add_play(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("play", help="animate a walk in the browser (meshcat), or export it as one HTML file")
+    p.add_argument(
+        "file", type=Path, metavar="FILE.csv", help="angles CSV (measured, or written by gaitlab synth)"
+    )
+    p.add_argument(
+        "--compare", type=Path, default=None, metavar="OTHER.csv", help="a second walk, as a ghost"
+    )
+    p.add_argument("--side-by-side", action="store_true", help="draw the second walk beside the first")
+    p.add_argument(
+        "--html", type=Path, default=None, metavar="OUT.html", help="write a self-contained HTML file instead"
+    )
+    p.add_argument("--zmq-url", default=None, help="draw into a running meshcat server")
+    p.add_argument("--open", action="store_true", help="open the browser")
+    add_body_args(p)
+    p.set_defaults(func=cmd_play)
+
+
+def cmd_play(a: argparse.Namespace) -> int:
+    from gaitlab import viewer
+
+    body = body_from(a)
+    walk = gaitlab.read_angles_csv(a.file)
+    other = gaitlab.read_angles_csv(a.compare) if a.compare else None
+    label = (
+        walk.metadata.get("spec", {}).get("condition", "measured")
+        if isinstance(walk.metadata.get("spec"), dict)
+        else "walk"
+    )
+    if a.html is not None:
+        path = viewer.export_html(walk, a.html, body, compare=other, ghost=not a.side_by_side)
+        size = path.stat().st_size / 1e6
+        print(
+            f"wrote {path}: {walk.n_frames} frames at {walk.rate_hz:.0f} Hz ({label}), {size:.1f} MB, plays offline"
+        )
+        return 0
+    with viewer.play(
+        walk, body, compare=other, ghost=not a.side_by_side, zmq_url=a.zmq_url, open_browser=a.open
+    ) as view:
+        print(f"playing {a.file.name} ({label}, {walk.n_frames} frames) at {view.url} — Ctrl-C to stop")
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+    return 0

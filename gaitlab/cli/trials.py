@@ -1,0 +1,153 @@
+"""``gaitlab angles`` and ``gaitlab id``: one recorded trial to joint angles or joint torques
+(top layer: calls the public API only).
+
+``angles`` runs a marker file through :mod:`gaitlab.pipeline` (markers → angles, with gait
+events). ``id`` takes either an angles CSV (inverse dynamics of the body given on the command
+line) or a marker file (the pipeline's trial, body and mode: force plates when the trial has
+them, else the study's plate-free mode).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+import gaitlab
+from gaitlab.cli._common import (
+    add_body_args,
+    add_output_args,
+    add_smoothing_args,
+    add_trial_args,
+    body_from,
+    smoothing_from,
+    torque_summary,
+    write_torques,
+)
+
+
+def add_angles(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("angles", help="sagittal joint angles of a marker file")
+    p.add_argument("file", type=Path, metavar="FILE", help=".c3d, .trc or positions .csv")
+    add_trial_args(p)
+    add_output_args(p, "ANGLES.csv")
+    p.set_defaults(func=cmd_angles)
+
+
+def cmd_angles(a: argparse.Namespace) -> int:
+    from gaitlab import pipeline
+
+    trial = pipeline.load_trial(a.file, forces=a.grf, static=a.static, max_gap=a.max_gap, trim=a.trim)
+    kin = trial.kinematics
+    gaitlab.write_table_csv(a.output, kin.time_s, kin.stance, kin.angles_rad)
+    if a.plot is not None:
+        from gaitlab.plots import plot_series
+
+        plot_series(
+            kin.time_s,
+            kin.stance,
+            kin.angles_rad,
+            a.plot,
+            ylabel="deg",
+            title=f"Sagittal angles: {a.file.name}",
+            scale=180 / np.pi,
+        )
+    events = ", ".join(
+        f"{e.side[0].upper()}{'HS' if e.kind == 'heel_strike' else 'TO'} {e.time_s:.2f}s" for e in kin.events
+    )
+    print(
+        f"{a.file.name}: {kin.n_frames} frames, marker set {kin.metadata.get('marker_set')}; events: {events}"
+    )
+    if kin.flags:
+        print(f"  flags: {', '.join(kin.flags)}")
+    print(f"wrote {a.output}" + (f" and {a.plot}" if a.plot else ""))
+    return 0
+
+
+def add_id(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("id", help="inverse dynamics of an angles CSV or a marker file")
+    p.add_argument("angles", type=Path, metavar="FILE", help="angles .csv, or .c3d / .trc / positions .csv")
+    add_body_args(p)
+    add_smoothing_args(p)
+    add_trial_args(p)
+    p.add_argument(
+        "--mode",
+        choices=("grf", "study"),
+        default=None,
+        help="grf: bottom-up with force plates (default when the trial has them); study: no plates",
+    )
+    add_output_args(p, "TORQUES.csv")
+    p.set_defaults(func=cmd_id)
+
+
+def _is_angles_csv(path: Path) -> bool:
+    if path.suffix.lower() != ".csv":
+        return False
+    with path.open(encoding="utf-8", errors="replace") as f:
+        for line in f:
+            if line.strip() and not line.startswith("#"):
+                return "stance" in [c.strip() for c in line.split(",")]
+    return False
+
+
+def cmd_id(a: argparse.Namespace) -> int:
+    if _is_angles_csv(a.angles):
+        body = body_from(a)
+        trajectory = gaitlab.read_angles_csv(a.angles)
+        result = gaitlab.inverse_dynamics(gaitlab.GaitModel.from_body(body), trajectory, smoothing_from(a))
+        write_torques(result, a.output, a.plot, f"Joint torques: {a.angles.name}")
+        print(f"{trajectory.n_frames} frames, {trajectory.duration_s:.3f} s at {trajectory.rate_hz:.1f} Hz")
+        print(torque_summary(result, body.mass_kg))
+        print(f"wrote {a.output}" + (f" and {a.plot}" if a.plot else ""))
+        return 0
+    from gaitlab import pipeline
+
+    trial = pipeline.load_trial(a.angles, forces=a.grf, static=a.static, max_gap=a.max_gap, trim=a.trim)
+    mass = a.mass if a.mass_given else None
+    height = a.height if a.height_given else None
+    body = pipeline.subject_body(trial, mass, height, a.table)
+    mode = a.mode or ("grf" if trial.recording.force_plates else "study")
+    smoothing = (
+        smoothing_from(a) if a.cutoff_given or a.filter != "butterworth" else pipeline.MEASURED_SMOOTHING
+    )
+    result = pipeline.trial_inverse_dynamics(trial, body, mode, smoothing)
+    gaitlab.write_table_csv(a.output, result.time_s, result.stance, result.torques_nm)
+    if a.plot is not None:
+        from gaitlab.plots import plot_series
+
+        plot_series(
+            result.time_s,
+            result.stance,
+            result.torques_nm / body.mass_kg,
+            a.plot,
+            ylabel="N·m/kg",
+            title=f"Joint torques ({mode} mode): {a.angles.name}",
+        )
+    kin = trial.kinematics
+    print(
+        f"{a.angles.name}: {kin.n_frames} frames at {trial.recording.rate_hz:.0f} Hz, "
+        f"{len(kin.events)} gait events, mode {mode}, body {body.mass_kg:g} kg / {body.height_m:.2f} m"
+    )
+    if trial.gaps.filled:
+        print(f"  {trial.gaps.summary()}")
+    if kin.flags:
+        print(f"  flags: {', '.join(kin.flags)}")
+    print(_summary_measured(result.torques_nm, body.mass_kg))
+    if mode == "grf":
+        rms = np.sqrt(np.mean(result.root_force_n**2, axis=0))
+        print(
+            f"  residual force RMS {rms[0]:.1f} N (x), {rms[1]:.1f} N (z); moment RMS "
+            f"{np.sqrt(np.mean(result.root_moment_nm**2)):.1f} N·m"
+        )
+    print(f"wrote {a.output}" + (f" and {a.plot}" if a.plot else ""))
+    return 0
+
+
+def _summary_measured(torques: np.ndarray, mass_kg: float) -> str:
+    lines = [f"{'joint':<11} {'min N·m/kg':>11} {'max N·m/kg':>11}"]
+    for k, name in enumerate(gaitlab.JOINTS):
+        lines.append(
+            f"{name:<11} {torques[:, k].min() / mass_kg:11.2f} {torques[:, k].max() / mass_kg:11.2f}"
+        )
+    return "\n".join(lines)
