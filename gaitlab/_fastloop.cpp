@@ -46,6 +46,15 @@ namespace
     Data data;
   };
 
+  // A heel strike to stop at (first < 0: none): points in their joints' frames.
+  struct Landing
+  {
+    int64_t first;
+    std::size_t heel_joint, toe_joint;
+    Eigen::Vector3d heel, toe;
+    double pivot_z, floor_z;
+  };
+
   template<int N>
   using Vec = Eigen::Matrix<double, N, 1>;
   template<int N>
@@ -75,10 +84,12 @@ namespace
     const double * kp,
     const double * kd,
     int hip_id,
+    const Landing & landing,
     double * qs,
     double * vs,
     double * taus,
-    double * hip_z)
+    double * hip_z,
+    int64_t * stop)
   {
     using V = Vec<N>;
     using CV = Eigen::Map<const V>;
@@ -105,6 +116,20 @@ namespace
       Eigen::Map<V>(vs + k * nq, nq) = v;
       Eigen::Map<V>(taus + k * nq, nq) = tau;
     };
+    // the swing heel's landing, tested on the placements ABA has just computed at step k's q
+    bool have_previous = false;
+    double previous = 0.0;
+    auto landed = [&](int64_t k) {
+      if (landing.first < 0 || k < landing.first)
+        return false;
+      const Eigen::Vector3d heel = data.oMi[landing.heel_joint].act(landing.heel);
+      const Eigen::Vector3d toe = data.oMi[landing.toe_joint].act(landing.toe);
+      const double z = landing.pivot_z + heel[2];
+      const bool hit = heel[0] > toe[0] && z <= landing.floor_z && (!have_previous || z < previous);
+      have_previous = true;
+      previous = z;
+      return hit;
+    };
 
     for (int64_t k = 0; k < n; ++k)
     {
@@ -115,6 +140,11 @@ namespace
       store(k);
       if (k % 10 == 0) // ABA's world-convention pass has just placed every joint at q
         hip_z[k] = data.oMi[hip].translation()[2];
+      if (landed(k))
+      {
+        *stop = k;
+        return -1;
+      }
       q2 = q + h / 2 * v;
       v2 = v + h / 2 * a1;
       acc(j + 1, q2, v2, a2);
@@ -131,6 +161,8 @@ namespace
       return n;
     acc(2 * n, q, v, a1);
     store(n);
+    if (landed(n))
+      *stop = n;
     return -1;
   }
 } // namespace
@@ -186,9 +218,13 @@ void fl_model_free(void * handle)
 
 // RK4 over n steps of h [s]. ff, qr, vr: (2n + 1, nq) values at every stage time; kp, kd:
 // (nq, nq). Outputs qs, vs, taus: (n + 1, nq); hip_z: (n + 1,) world z of joint `hip_id`'s
-// origin at every 10th step (other entries untouched). Returns -1 when every state is finite,
-// else the index k of the first non-finite state qs[k] / vs[k] (outputs filled up to k - 1),
-// -2 on an exception.
+// origin at every 10th step (other entries untouched). Heel strike (land_first >= 0): from step
+// land_first on, stop at the first step where the point land_points[0:3] of joint
+// land_joints[0] (the swing heel), ahead in x of land_points[3:6] of joint land_joints[1] (the
+// stance toe), has pivot_z + its z <= floor_z and lower than one step before; *stop is then
+// that step (outputs filled up to it), else it is left alone. Returns -1 when every state
+// reached is finite, else the index k of the first non-finite state qs[k] / vs[k] (outputs
+// filled up to k - 1), -2 on an exception.
 int64_t fl_rk4(
   void * handle,
   int64_t n,
@@ -201,17 +237,32 @@ int64_t fl_rk4(
   const double * kp,
   const double * kd,
   int hip_id,
+  int64_t land_first,
+  const int * land_joints,
+  const double * land_points,
+  double pivot_z,
+  double floor_z,
   double * qs,
   double * vs,
   double * taus,
-  double * hip_z)
+  double * hip_z,
+  int64_t * stop)
 {
   try
   {
     Handle & hd = *static_cast<Handle *>(handle);
+    const Landing landing{
+      land_first,
+      static_cast<std::size_t>(land_joints[0]),
+      static_cast<std::size_t>(land_joints[1]),
+      Eigen::Vector3d(land_points[0], land_points[1], land_points[2]),
+      Eigen::Vector3d(land_points[3], land_points[4], land_points[5]),
+      pivot_z,
+      floor_z};
     if (hd.model.nq == 11)
-      return rk4<11>(hd, n, h, q0, v0, ff, qr, vr, kp, kd, hip_id, qs, vs, taus, hip_z);
-    return rk4<Eigen::Dynamic>(hd, n, h, q0, v0, ff, qr, vr, kp, kd, hip_id, qs, vs, taus, hip_z);
+      return rk4<11>(hd, n, h, q0, v0, ff, qr, vr, kp, kd, hip_id, landing, qs, vs, taus, hip_z, stop);
+    return rk4<Eigen::Dynamic>(
+      hd, n, h, q0, v0, ff, qr, vr, kp, kd, hip_id, landing, qs, vs, taus, hip_z, stop);
   }
   catch (...)
   {

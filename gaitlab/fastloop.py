@@ -46,7 +46,9 @@ _lib: Any = None
 _error: str | None = None
 _tried = False
 _handles: dict[int, Any] = {}  # id(pinocchio.Model) -> C model handle
-_layouts: dict[int, tuple[np.ndarray, np.ndarray, int]] = {}  # id(pinocchio.Model) -> _layout
+_layouts: dict[
+    int, tuple[np.ndarray, np.ndarray, int, list[np.ndarray]]
+] = {}  # id(pinocchio.Model) -> _layout
 
 _P = ctypes.c_void_p  # arrays go over as raw addresses (``ndarray.ctypes.data``)
 _FLIP = np.diag([1.0, -1.0, -1.0])  # half a turn about x: turns a -y joint axis into +y
@@ -156,7 +158,12 @@ def _load() -> Any:
         ctypes.c_double,
         *([_P] * 7),
         ctypes.c_int,
-        *([_P] * 4),
+        ctypes.c_int64,
+        _P,
+        _P,
+        ctypes.c_double,
+        ctypes.c_double,
+        *([_P] * 5),
     ]
     lib.fl_time_aba.restype = ctypes.c_double
     lib.fl_time_aba.argtypes = [ctypes.c_void_p, _P, _P, _P, ctypes.c_int64]
@@ -247,9 +254,10 @@ def time_aba(sm: Any, q: np.ndarray, v: np.ndarray, tau: np.ndarray, reps: int =
     return float(_lib.fl_time_aba(handle, _ptr(q), _ptr(v), _ptr(tau), int(reps))) * 1e-9
 
 
-def _layout(sm: Any) -> tuple[np.ndarray, np.ndarray, int]:
-    """``(perm, trunk_w, hip_id)`` of a stance model: model index → public index, the trunk
-    pitch as a weighted sum of model-order angles, the stance hip's joint id."""
+def _layout(sm: Any) -> tuple[np.ndarray, np.ndarray, int, list[np.ndarray]]:
+    """``(perm, trunk_w, hip_id, flips)`` of a stance model: model index → public index, the
+    trunk pitch as a weighted sum of model-order angles, the stance hip's joint id, and per
+    joint the rotation from its Pinocchio frame to its frame in the C++ copy."""
     key = id(sm.model)
     if key not in _layouts:
         from gaitlab.trajectory import to_trunk_pitch
@@ -261,7 +269,8 @@ def _layout(sm: Any) -> tuple[np.ndarray, np.ndarray, int]:
         trunk_public = to_trunk_pitch(np.eye(idx.size), np.full(idx.size, sm.stance))[:, 0]
         trunk_w = np.empty(idx.size)
         trunk_w[idx] = trunk_public
-        _layouts[key] = (perm, trunk_w, sm.model.getJointId(f"hip_{sm.stance[0]}"))
+        flips = _sagittal_flips(sm.model) or []
+        _layouts[key] = (perm, trunk_w, sm.model.getJointId(f"hip_{sm.stance[0]}"), flips)
         weakref.finalize(sm.model, _layouts.pop, key, None)
     return _layouts[key]
 
@@ -284,12 +293,14 @@ def integrate_phase(
     kd: np.ndarray,
     pivot: np.ndarray,
     hip_floor: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    heel_strike: Any = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int | None] | None:
     """:func:`gaitlab.stepping.integrate_phase` in C++; None when the compiled core can't run it.
 
     Args and returns as there: ``times`` (2n + 1,) every RK4 stage time [s]; ``tau_ff``,
     ``q_ref``, ``v_ref`` (2n + 1, 11) public order [N·m, rad, rad/s]; ``kp``, ``kd`` (11, 11)
-    [N·m/rad, N·m·s/rad]; returns ``qs``, ``vs``, ``taus`` (n + 1, 11) public order.
+    [N·m/rad, N·m·s/rad]; ``heel_strike`` a :class:`gaitlab.stepping.HeelStrike` or None;
+    returns ``qs``, ``vs``, ``taus`` (up to n + 1, 11) public order and the heel-strike step.
 
     Raises:
         SimulationDiverged: as the Python loop, at the same check time with the same message.
@@ -302,7 +313,7 @@ def integrate_phase(
     handle = _handle(sm.model)
     if handle is None:
         return None
-    perm, trunk_w, hip_id = _layout(sm)
+    perm, trunk_w, hip_id, flips = _layout(sm)
     idx = sm.index
     n = (times.size - 1) // 2
     h = float(times[2] - times[0])
@@ -311,15 +322,30 @@ def integrate_phase(
     q0, v0 = np.ascontiguousarray(q[perm], dtype=float), np.ascontiguousarray(v[perm], dtype=float)
     qs, vs, taus = np.empty((n + 1, idx.size)), np.empty((n + 1, idx.size)), np.empty((n + 1, idx.size))
     hip_z = np.full(n + 1, np.nan)
+    joints, points = np.zeros(2, dtype=np.intc), np.zeros(6)
+    first, pivot_z, floor_z = -1, 0.0, 0.0
+    if heel_strike is not None:
+        first, pivot_z, floor_z = heel_strike.first_step, heel_strike.pivot_z_m, heel_strike.floor_z_m
+        for k, (frame, point) in enumerate(
+            ((heel_strike.heel_frame, heel_strike.heel_m), (heel_strike.toe_frame, heel_strike.toe_m))
+        ):
+            placed = sm.model.frames[sm.model.getFrameId(frame)]
+            joints[k] = placed.parentJoint
+            points[3 * k : 3 * k + 3] = flips[placed.parentJoint].T @ placed.placement.act(np.asarray(point))
+    stop = np.full(1, -1, dtype=np.int64)
     bad = _lib.fl_rk4(
         handle, n, h, _ptr(q0), _ptr(v0), _ptr(ff), _ptr(qr), _ptr(vr), _ptr(kpm), _ptr(kdm),
-        hip_id, _ptr(qs), _ptr(vs), _ptr(taus), _ptr(hip_z),
+        hip_id, first, _ptr(joints), _ptr(points), pivot_z, floor_z,
+        _ptr(qs), _ptr(vs), _ptr(taus), _ptr(hip_z), _ptr(stop),
     )  # fmt: skip
     if bad == -2:
         return None
     first_bad = n + 1 if bad < 0 else int(bad)
-    # the Python loop checks steps 0, 10, 20, ... < n: the fall checks on finite states first
-    checks = np.arange(0, min(first_bad, n), CHECK_EVERY)
+    landed = int(stop[0]) if stop[0] >= 0 else None
+    last = n if landed is None else landed  # the last state reached
+    # the Python loop checks steps 0, 10, 20, ... < n up to the landing: the fall checks on
+    # finite states first
+    checks = np.arange(0, min(first_bad, n, last + 1), CHECK_EVERY)
     if checks.size:
         trunk = qs[checks] @ trunk_w
         flagged = (np.abs(trunk) > TRUNK_LIMIT_RAD - _MARGIN) | (hip_z[checks] < hip_floor + _MARGIN)
@@ -329,4 +355,4 @@ def integrate_phase(
         # the state went non-finite at step `bad`: the next check (or the final one) sees it
         nxt = -(-first_bad // CHECK_EVERY) * CHECK_EVERY
         raise SimulationDiverged(times[2 * nxt] if nxt < n else times[-1], "state is no longer finite")
-    return qs[:, idx], vs[:, idx], taus[:, idx]
+    return qs[: last + 1, idx], vs[: last + 1, idx], taus[: last + 1, idx], landed

@@ -26,10 +26,10 @@ from gaitlab.joints import Stance
 from gaitlab.loads import Condition, Normal
 from gaitlab.model import GaitModel
 from gaitlab.reference import ReferenceGait
-from gaitlab.stepping import HIP_HEIGHT_FRACTION, integrate_phase
+from gaitlab.stepping import HIP_HEIGHT_FRACTION, HeelStrike, integrate_phase
 from gaitlab.tracking import DEFAULT_TRACKING, Tracking
 from gaitlab.trajectory import Trajectory, from_trunk_pitch
-from gaitlab.walker import foot_points, switch_stance
+from gaitlab.walker import foot_local_points, foot_points, switch_stance
 
 __all__ = ["DEFAULT_TRACKING", "Synthesis", "Tracking", "synthesize"]
 
@@ -178,13 +178,15 @@ def synthesize(
             if key:
                 prepared[key] = inputs
         tau_ff, q_ref, v_ref, kp, kd = inputs
-        args = (sm, q, v, times, tau_ff, q_ref, v_ref, kp, kd, pivot, hip_floor)
+        landing = (
+            _heel_strike(model, stance, pivot, floor_z, int(np.ceil(0.6 * planned / h))) if event else None
+        )
+        args = (sm, q, v, times, tau_ff, q_ref, v_ref, kp, kd, pivot, hip_floor, landing)
         out = _compiled_phase(*args) if engine == "compiled" else None
         ran.add("python" if out is None else "compiled")
-        qs, vs, taus = integrate_phase(*args) if out is None else out
+        qs, vs, taus, stop = integrate_phase(*args) if out is None else out
         if event:
-            stop = _heel_strike(model, stance, qs, pivot, floor_z, int(np.ceil(0.6 * planned / h)))
-            if stop is None:
+            if stop is None:  # no heel strike in the window: the schedule's
                 stop = int(round(planned / h))
                 fallbacks += 1
             qs, vs, taus = qs[: stop + 1], vs[: stop + 1], taus[: stop + 1]
@@ -243,7 +245,7 @@ def _phase_inputs(
     return tau_ff, q_ref, v_ref, kp, kd
 
 
-def _compiled_phase(*args: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def _compiled_phase(*args: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, int | None] | None:
     """:func:`gaitlab.stepping.integrate_phase` in :mod:`gaitlab.fastloop`'s C++ loop; None when it cannot run."""
     from gaitlab import fastloop
 
@@ -258,20 +260,16 @@ def _sole_height(model: GaitModel, stance: Stance, q: np.ndarray, pivot: np.ndar
 
 
 def _heel_strike(
-    model: GaitModel, stance: Stance, qs: np.ndarray, pivot: np.ndarray, floor_z: float, first: int
-) -> int | None:
-    """First step index ≥ ``first`` where the swing heel, ahead of the stance foot, comes down
-    to ``floor_z`` (a toe scuffing the floor in mid-swing is not a heel strike)."""
+    model: GaitModel, stance: Stance, pivot: np.ndarray, floor_z: float, first: int
+) -> HeelStrike:
+    """The event ending a phase on ``stance``: from step ``first`` on, the swing heel, ahead of
+    the stance toe, coming down to ``floor_z``."""
     w = "l" if stance == "right" else "r"
-    previous = None
-    for k in range(first, len(qs)):
-        points = foot_points(model, stance, qs[k])
-        z = pivot[1] + points[f"heel_{w}"][1]
-        ahead = points[f"heel_{w}"][0] > points[f"toe_{stance[0]}"][0]
-        if ahead and z <= floor_z and (previous is None or z < previous):
-            return k
-        previous = z
-    return None
+    heel = foot_local_points(model.body, stance, w)["heel"]
+    toe = foot_local_points(model.body, stance, stance[0])["toe"]
+    return HeelStrike(
+        first, f"foot_{w}", tuple(heel), f"foot_{stance[0]}", tuple(toe), float(pivot[1]), float(floor_z)
+    )
 
 
 def _resample(

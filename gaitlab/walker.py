@@ -13,11 +13,12 @@ from functools import lru_cache
 
 import numpy as np
 
+from gaitlab.body import Body
 from gaitlab.joints import N_JOINTS, Stance, other_side
 from gaitlab.model import GaitModel, StanceModel
 from gaitlab.trajectory import from_trunk_pitch, to_trunk_pitch
 
-__all__ = ["foot_points", "switch_stance", "world_link_positions"]
+__all__ = ["foot_local_points", "foot_points", "switch_stance", "world_link_positions"]
 
 
 @lru_cache(maxsize=4)
@@ -34,30 +35,31 @@ def _carry(values: np.ndarray, old: Stance, new: Stance) -> np.ndarray:
     return np.asarray(values, dtype=float) @ _carry_matrix(old, new)
 
 
+def foot_local_points(body: Body, stance: Stance, side: str) -> dict[str, np.ndarray]:
+    """The heel, toe tip and pivot point of foot ``side`` (``r``/``l``) in its frame ``foot_<side>``
+    of the ``stance`` model [m]: the stance foot's frame is at its pivot, the swing foot's at its
+    ankle."""
+    origin = (
+        np.array([-body.ground_pivot_m, 0.0, body.ankle_height_m - body.ground_pivot_height_m])
+        if side == stance[0]
+        else np.zeros(3)
+    )
+    return {
+        "heel": origin + [-body.heel_m, 0.0, -body.ankle_height_m],
+        "toe": origin + [body.toe_m, 0.0, -body.ankle_height_m],
+        "pivot": origin + [body.ground_pivot_m, 0.0, body.ground_pivot_height_m - body.ankle_height_m],
+    }
+
+
 def foot_points(gm: GaitModel, stance: Stance, q: np.ndarray) -> dict[str, np.ndarray]:
     """World (x, z) of each foot's heel, toe tip and pivot point, relative to the stance pivot.
 
     Keys ``heel_r``, ``toe_r``, ``pivot_r`` and the same for ``_l``.
     """
-    sm = gm[stance]
-    body = gm.body
-    feet = dict(zip(("r", "l"), sm.frame_placements(q, ("foot_r", "foot_l"))))
+    feet = dict(zip(("r", "l"), gm[stance].frame_placements(q, ("foot_r", "foot_l"))))
     out = {}
-    s = stance[0]
-    for side in ("r", "l"):
-        # the stance foot's frame is at its pivot; the swing foot's at its ankle
-        frame = feet[side]
-        origin = (
-            np.array([-body.ground_pivot_m, 0.0, body.ankle_height_m - body.ground_pivot_height_m])
-            if side == s
-            else np.zeros(3)
-        )
-        local = {
-            "heel": origin + [-body.heel_m, 0.0, -body.ankle_height_m],
-            "toe": origin + [body.toe_m, 0.0, -body.ankle_height_m],
-            "pivot": origin + [body.ground_pivot_m, 0.0, body.ground_pivot_height_m - body.ankle_height_m],
-        }
-        for name, point in local.items():
+    for side, frame in feet.items():
+        for name, point in foot_local_points(gm.body, stance, side).items():
             out[f"{name}_{side}"] = (frame[:3, :3] @ point + frame[:3, 3])[[0, 2]]
     return out
 

@@ -125,3 +125,21 @@ def test_aba_timing_baseline(model, reference) -> None:
     q, v = reference.state_at(0.1, "right")
     seconds = fastloop.time_aba(sm, q, v, np.zeros(11), reps=200)
     assert seconds is not None and 0 < seconds < 1e-3
+
+
+@pytest.mark.parametrize("stance", ["right", "left"])
+def test_compiled_loop_stops_at_the_same_heel_strike(body, model, reference, stance: str) -> None:
+    from gaitlab.synthesis import _heel_strike, _sole_height
+
+    args = list(_phase_args(body, model, reference, stance, DEFAULT_TRACKING))
+    n = (args[3].size - 1) // 2
+    floor_z = _sole_height(model, stance, args[1], args[9])
+    args.append(_heel_strike(model, stance, args[9], floor_z, int(0.6 * n)))
+    *expected, stop = python_phase(*args)
+    got = fastloop.integrate_phase(*args)
+    assert got is not None
+    assert stop is not None and int(0.6 * n) <= stop < n  # the swing heel lands before the phase ends
+    assert got[3] == stop
+    for name, e, g in zip(("qs", "vs", "taus"), expected, got):
+        assert g.shape == e.shape == (stop + 1, 11), name
+        np.testing.assert_allclose(g, e, rtol=0, atol=1e-9, err_msg=name)
