@@ -7,7 +7,8 @@ simulated second of MuJoCo's ``mj_step`` with its RK4 integrator on the same 11-
 Python (``mjcb``-free: ``qfrc_applied`` set before each step), and with constant torques (the
 engine alone).
 
-    python benchmarks/bench_fd.py [--seconds 10] [--step 0.005] [--repeats 3]
+    python benchmarks/bench_fd.py [--seconds 10] [--step 0.005] [--repeats 5] [--engine compiled|python]
+                                  [--switching schedule|event]
 """
 
 from __future__ import annotations
@@ -48,6 +49,12 @@ def main() -> int:
         default="compiled",
         help="gaitlab's stepping loop (default: the compiled one)",
     )
+    ap.add_argument(
+        "--switching",
+        choices=("schedule", "event"),
+        default="schedule",
+        help="heel strikes at the reference's times (default) or where the swing heel lands",
+    )
     args = ap.parse_args()
 
     body = gaitlab.build_body(75.0, 1.75)
@@ -56,7 +63,9 @@ def main() -> int:
     result = {}
 
     def run_gaitlab() -> None:
-        result["walk"] = synthesize(body, reference, steps=steps, step_s=args.step, engine=args.engine)
+        result["walk"] = synthesize(
+            body, reference, steps=steps, step_s=args.step, engine=args.engine, switching=args.switching
+        )
 
     from gaitlab import fastloop
 
