@@ -60,7 +60,7 @@ SIGNALS = ("angles", "torques")
 #: Samples per gait cycle in :func:`cycle_sequences` (0, 1, ..., 100 % of the cycle).
 CYCLE_POINTS = 101
 #: DTW options of the cycle matrices, those of the study (:func:`gaitlab.experiments.distance_matrix`).
-CYCLE_DTW = {"band": "sakoe_chiba", "radius": 10.0}
+CYCLE_DTW: dict[str, Any] = {"band": "sakoe_chiba", "radius": 10.0}
 _DTW_OPTIONS = ("band", "radius", "max_slope", "local")
 
 

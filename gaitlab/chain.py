@@ -17,7 +17,9 @@ every internal coordinate equals its public angle (docs/conventions.md).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -40,6 +42,13 @@ ROOT_TRANSLATIONS = ("root_x", "root_z")
 
 _Y = (0.0, 1.0, 0.0)
 _NEG_Y = (0.0, -1.0, 0.0)
+
+_Vec3 = tuple[float, float, float]
+
+
+def _vec3(values: Iterable[float]) -> _Vec3:
+    """The three ``values`` (x, y, z) as Python floats."""
+    return cast(_Vec3, tuple(float(x) for x in values))
 
 
 @dataclass(frozen=True)
@@ -100,7 +109,7 @@ def _inertia(parts: list[tuple[float, np.ndarray, float]]) -> tuple[float, np.nd
     physical (I_xx = I_yy, I_zz = I_yy / 5, i.e. a slender segment), then parallel-axis terms.
     """
     mass = sum(m for m, _, _ in parts)
-    com = sum(m * c for m, c, _ in parts) / mass
+    com = cast(np.ndarray, sum(m * c for m, c, _ in parts) / mass)  # a sum of (3,) arrays, not 0
     tensor = np.zeros((3, 3))
     for m, c, i_yy in parts:
         d = c - com
@@ -200,8 +209,8 @@ def stance_chain(body: Body, stance: Stance) -> ChainSpec:
             LinkSpec(
                 name=link,
                 mass_kg=mass,
-                com_m=tuple(float(x) for x in com),
-                inertia_kgm2=tuple(tuple(float(x) for x in row) for row in tensor),
+                com_m=_vec3(com),
+                inertia_kgm2=tuple(_vec3(row) for row in tensor),
                 visuals=_visuals(body, link, origin, proximal),
             )
         )
@@ -226,7 +235,7 @@ def stance_chain(body: Body, stance: Stance) -> ChainSpec:
             name=name,
             parent=parent,
             child=child,
-            origin_m=tuple(float(x) for x in frames[child] - (root if parent == "floor" else frames[parent])),
+            origin_m=_vec3(frames[child] - (root if parent == "floor" else frames[parent])),
             axis=axis,
         )
         for name, parent, child, axis in topology
@@ -271,11 +280,8 @@ def floating_chain(body: Body) -> ChainSpec:
         # frame whose origin is the mid-hip point.
         shift = frames[link.name] - proximal[link.name]
         com = np.array(link.com_m) + shift
-        vis = tuple(
-            Visual(v.kind, v.size, tuple(float(x) for x in np.array(v.origin_m) + shift), v.rgba)
-            for v in link.visuals
-        )
-        links.append(LinkSpec(link.name, link.mass_kg, tuple(float(x) for x in com), link.inertia_kgm2, vis))
+        vis = tuple(Visual(v.kind, v.size, _vec3(np.array(v.origin_m) + shift), v.rgba) for v in link.visuals)
+        links.append(LinkSpec(link.name, link.mass_kg, _vec3(com), link.inertia_kgm2, vis))
     axes = {"hip": _NEG_Y, "knee": _Y, "ankle": _NEG_Y, "shoulder": _NEG_Y, "elbow": _NEG_Y}
     parent_of = {
         "thigh": "trunk",
@@ -304,7 +310,7 @@ def floating_chain(body: Body) -> ChainSpec:
                     f"{joint_of[kind]}_{side}",
                     parent,
                     child,
-                    tuple(float(x) for x in origin),
+                    _vec3(origin),
                     axes[joint_of[kind]],
                 )
             )

@@ -15,7 +15,7 @@ measured and which synthesized (``sources``), a figure says so in its title.
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +40,10 @@ __all__ = [
 CYCLE_POINTS = 101
 #: What a sequence can be told to be.
 SOURCES = ("measured", "synthesized")
-_SIGNALS = {"angles": ("angles_rad", np.degrees, "deg"), "torques": ("torques_nm", lambda x: x, "N·m")}
+_SIGNALS: dict[str, tuple[str, Callable[[np.ndarray], np.ndarray], str]] = {
+    "angles": ("angles_rad", np.degrees, "deg"),
+    "torques": ("torques_nm", lambda x: x, "N·m"),
+}
 
 
 def _values(sequence: Any, attribute: str, what: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -85,7 +88,9 @@ def gait_cycles(sequence: Any, attribute: str = "angles_rad", what: str = "seque
     (2, 101, 11)
     """
     time, stance, values = _values(sequence, attribute, what)
-    contacts = list(np.flatnonzero((stance[1:] == "right") & (stance[:-1] == "left")) + 1)
+    contacts: list[int | np.integer] = list(
+        np.flatnonzero((stance[1:] == "right") & (stance[:-1] == "left")) + 1
+    )
     if bool(getattr(sequence, "metadata", {}).get("synthetic")):
         if stance[0] == "right":
             contacts.insert(0, 0)

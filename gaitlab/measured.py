@@ -51,14 +51,20 @@ LOADED_N = 20.0
 
 
 class SagittalMotion(Protocol):
-    """What the dynamics needs from measured kinematics (``gaitlab.kinematics``)."""
+    """What the dynamics needs from measured kinematics (``gaitlab.kinematics``), read only."""
 
-    time_s: np.ndarray
-    stance: np.ndarray
-    angles_rad: np.ndarray
-    segment_pitch_rad: Mapping[str, np.ndarray]
-    points_m: Mapping[str, np.ndarray]
-    segment_lengths_m: Mapping[str, float]
+    @property
+    def time_s(self) -> np.ndarray: ...
+    @property
+    def stance(self) -> np.ndarray: ...
+    @property
+    def angles_rad(self) -> np.ndarray: ...
+    @property
+    def segment_pitch_rad(self) -> Mapping[str, np.ndarray]: ...
+    @property
+    def points_m(self) -> Mapping[str, np.ndarray]: ...
+    @property
+    def segment_lengths_m(self) -> Mapping[str, float]: ...
 
 
 def _ro(a: np.ndarray) -> np.ndarray:

@@ -105,7 +105,7 @@ def discover_trials(
         raise BatchError(f"{data_dir}: not a folder; expected the folder holding the trials")
     skip = Path(out_dir).resolve() if out_dir is not None else None
     exts = tuple(e.lower() for e in extensions)
-    found: list[tuple[Path, str, list[Path]]] = []
+    found: list[tuple[Path, Literal["markers", "angles"], list[Path]]] = []
     for root, dirs, names in os.walk(base):
         here = Path(root)
         dirs[:] = sorted(d for d in dirs if not d.startswith(".") and here / d != skip)

@@ -135,7 +135,11 @@ def run_batch(
                 continue
             results[t.name] = TrialResult(t.name, t.path, "skipped", **_facts(record))
         bar.update(results[t.name].status)
-    run_parameters = {"workers": workers, "scheduler": scheduler, "trial_timeout_s": trial_timeout_s}
+    run_parameters: dict[str, Any] = {
+        "workers": workers,
+        "scheduler": scheduler,
+        "trial_timeout_s": trial_timeout_s,
+    }
     run_parameters.update(extensions=list(extensions), matrices=list(matrices), matrix_block=matrix_block)
     manifest = _manifest(
         base, trials, checksums, {**params.as_dict(), **run_parameters}, fingerprint, started

@@ -14,11 +14,15 @@ import argparse
 import json
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 import gaitlab
 from gaitlab.cli._common import add_body_args, add_output_args, add_smoothing_args, body_from, smoothing_from
+
+if TYPE_CHECKING:
+    from gaitlab.loads import Condition
 
 
 def add_synth(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -72,7 +76,7 @@ def add_synth(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(func=cmd_synth)
 
 
-def _condition(a: argparse.Namespace) -> object:
+def _condition(a: argparse.Namespace) -> Condition:
     from gaitlab import loads
 
     load = a.load
@@ -119,7 +123,7 @@ def cmd_synth(a: argparse.Namespace) -> int:
         step_s=a.step,
         rate_hz=a.rate,
         switching=a.switching,
-    )  # type: ignore[arg-type]
+    )
     spec = walk.metadata["spec"]
     comments = {"synthetic": "true", "spec": json.dumps(spec), "reference": source, "units": "rad"}
     out = Path(a.output)

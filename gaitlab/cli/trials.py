@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -95,10 +96,10 @@ def cmd_id(a: argparse.Namespace) -> int:
     if _is_angles_csv(a.angles):
         body = body_from(a)
         trajectory = gaitlab.read_angles_csv(a.angles)
-        result = gaitlab.inverse_dynamics(gaitlab.GaitModel.from_body(body), trajectory, smoothing_from(a))
-        write_torques(result, a.output, a.plot, f"Joint torques: {a.angles.name}")
+        dynamics = gaitlab.inverse_dynamics(gaitlab.GaitModel.from_body(body), trajectory, smoothing_from(a))
+        write_torques(dynamics, a.output, a.plot, f"Joint torques: {a.angles.name}")
         print(f"{trajectory.n_frames} frames, {trajectory.duration_s:.3f} s at {trajectory.rate_hz:.1f} Hz")
-        print(torque_summary(result, body.mass_kg))
+        print(torque_summary(dynamics, body.mass_kg))
         print(f"wrote {a.output}" + (f" and {a.plot}" if a.plot else ""))
         return 0
     from gaitlab import pipeline
@@ -107,7 +108,7 @@ def cmd_id(a: argparse.Namespace) -> int:
     mass = a.mass if a.mass_given else None
     height = a.height if a.height_given else None
     body = pipeline.subject_body(trial, mass, height, a.table)
-    mode = a.mode or ("grf" if trial.recording.force_plates else "study")
+    mode: Literal["grf", "study"] = a.mode or ("grf" if trial.recording.force_plates else "study")
     smoothing = (
         smoothing_from(a) if a.cutoff_given or a.filter != "butterworth" else pipeline.MEASURED_SMOOTHING
     )

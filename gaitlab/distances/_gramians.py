@@ -101,8 +101,12 @@ class ModalStack:
         lam = np.stack([b.eigenvalues for b in bases])
         e = np.stack([b.modal_outputs for b in bases])
         r = np.stack([b.modal_to_orthonormal for b in bases])
-        parts = [np.ascontiguousarray(x) for m in (lam, e, _t(e), r, _t(r)) for x in (m.real, m.imag)]
-        stack = cls(*parts, orders.pop(), np.empty(0))
+        lam_re, lam_im, e_re, e_im, et_re, et_im, r_re, r_im, rt_re, rt_im = (
+            np.ascontiguousarray(x) for m in (lam, e, _t(e), r, _t(r)) for x in (m.real, m.imag)
+        )
+        stack = cls(
+            lam_re, lam_im, e_re, e_im, et_re, et_im, r_re, r_im, rt_re, rt_im, orders.pop(), np.empty(0)
+        )
         idx = np.arange(len(bases))
         # the self-Gramians go through the same code as the pairs, so identical models give
         # bitwise identical blocks and exactly zero angles

@@ -146,14 +146,14 @@ def read_forces(
 
     rows, first = [], col_line + 2
     for number, line in enumerate(lines[col_line + 1 :], start=col_line + 2):
-        fields = line.split()
-        if not fields:
+        values = line.split()
+        if not values:
             continue
-        if len(fields) != len(columns):
+        if len(values) != len(columns):
             raise FormatError(
-                path, f"line {number} has {len(fields)} values, the column line names {len(columns)}"
+                path, f"line {number} has {len(values)} values, the column line names {len(columns)}"
             )
-        rows.append(fields)
+        rows.append(values)
     if not rows:
         raise FormatError(path, "header only, no data rows")
     data = parse_rows(rows, path, first, columns)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -201,7 +202,8 @@ def _longest_clean_stretch(missing: np.ndarray, max_gap: int) -> tuple[int, int]
             at_edge = first == 0 or last == n_frames - 1
             if at_edge or last - first + 1 > max_gap:
                 blocked[first : last + 1] = True
-    complete = ~missing.any(axis=1)
+    # (T,): numpy's stubs type any(axis=...) as a bool or an array, whatever the input's rank
+    complete = cast(np.ndarray, ~missing.any(axis=1))
     best = (0, -1)
     for first, last in _runs(~blocked):
         # Inside an unblocked run only short gaps remain; the ends must see every marker.

@@ -28,7 +28,7 @@ import numpy as np
 from scipy.signal import find_peaks
 
 from gaitlab.errors import GaitlabError
-from gaitlab.joints import STANCES, other_side
+from gaitlab.joints import STANCES, Stance, other_side
 from gaitlab.kinematics.markersets import MarkerSet, detect_marker_set
 from gaitlab.recording import Event, ForcePlate, Recording
 
@@ -43,7 +43,7 @@ __all__ = [
 
 _METHODS = ("auto", "force_plates", "file", "kinematic")
 _LOADING_S = 0.05
-_SIDES = {"right": "R", "left": "L"}
+_SIDES: dict[Stance, str] = {"right": "R", "left": "L"}
 
 
 class EventError(GaitlabError, ValueError):
@@ -97,7 +97,7 @@ def _contacts(plate: ForcePlate, threshold_n: float, min_contact_s: float) -> li
     return out
 
 
-def _foot_near(rec: Recording, ms: MarkerSet, plate: ForcePlate, i0: int) -> str | None:
+def _foot_near(rec: Recording, ms: MarkerSet, plate: ForcePlate, i0: int) -> Stance | None:
     """The foot whose heel or ankle is horizontally nearest the early centre of pressure."""
     early = (plate.time_s >= plate.time_s[i0]) & (plate.time_s <= plate.time_s[i0] + _LOADING_S)
     cop = plate.cop_m[early | (np.arange(early.size) == i0), :2]
@@ -143,7 +143,7 @@ def force_plate_events(
         Events sorted by time with ``source="force_plate"``; a contact already loaded at the
         first sample has no heel strike, one still loaded at the last sample no toe off.
     """
-    per_foot: dict[str, list[list]] = {s: [] for s in STANCES}
+    per_foot: dict[Stance, list[list]] = {s: [] for s in STANCES}
     ms = None
     for plate in recording.force_plates:
         for start, end, i0, i1 in _contacts(plate, threshold_n, min_contact_s):
@@ -166,9 +166,9 @@ def force_plate_events(
                 merged.append(list(run))
         for _, _, start, end in merged:
             if start is not None:
-                events.append(Event("heel_strike", foot, start, "force_plate"))  # type: ignore[arg-type]
+                events.append(Event("heel_strike", foot, start, "force_plate"))
             if end is not None:
-                events.append(Event("toe_off", foot, end, "force_plate"))  # type: ignore[arg-type]
+                events.append(Event("toe_off", foot, end, "force_plate"))
     return tuple(sorted(events, key=lambda e: e.time_s))
 
 
@@ -230,8 +230,8 @@ def kinematic_events(
         ms.require(recording, f"{S}_heel", f"{S}_toe", purpose="kinematic events")
         heel = ms.point(recording, f"{S}_heel")[:, 0] - pelvis_x
         toe = ms.point(recording, f"{S}_toe")[:, 0] - pelvis_x
-        events += [Event("heel_strike", side, x, "kinematic") for x in _extrema(t, heel, min_interval_s)]  # type: ignore[arg-type]
-        events += [Event("toe_off", side, x, "kinematic") for x in _extrema(t, -toe, min_interval_s)]  # type: ignore[arg-type]
+        events += [Event("heel_strike", side, x, "kinematic") for x in _extrema(t, heel, min_interval_s)]
+        events += [Event("toe_off", side, x, "kinematic") for x in _extrema(t, -toe, min_interval_s)]
     return tuple(sorted(events, key=lambda e: e.time_s))
 
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import cast
 
 import numpy as np
 
@@ -63,7 +64,8 @@ class MarkerSet:
     Attributes:
         name: short identifier (``"opensim-gait2354"``).
         roles: role → tuple of marker names (centroid for a point role, members for a
-            ``*_cluster`` role).
+            ``*_cluster`` role); a lone name may be given as a string, and is stored as a
+            1-tuple.
         description: where the set comes from, for reports.
         functional_centres: find the hip, knee and ankle centres that the landmarks cannot
             give from the adjacent clusters (SCoRE), the trunk pitch from the pelvis cluster
@@ -71,7 +73,7 @@ class MarkerSet:
     """
 
     name: str
-    roles: Mapping[str, tuple[str, ...]]
+    roles: Mapping[str, str | tuple[str, ...]]
     description: str = ""
     functional_centres: bool = False
 
@@ -92,7 +94,7 @@ class MarkerSet:
 
     def names(self, role: str) -> tuple[str, ...]:
         """Marker names of ``role`` (empty when the set does not define it)."""
-        return self.roles.get(role, ())
+        return cast(tuple[str, ...], self.roles.get(role, ()))  # __post_init__ stored tuples
 
     def all_names(self) -> tuple[str, ...]:
         """Every marker name the set refers to, in role order, without repeats."""
@@ -155,7 +157,9 @@ class MarkerSet:
         return MarkerNotFound(described, recording.point_names, f"{recording.source} ({purpose})")
 
 
-def _sided(pattern: Mapping[str, str | tuple[str, ...]], sides: Mapping[str, str]) -> dict:
+def _sided(
+    pattern: Mapping[str, str | tuple[str, ...]], sides: Mapping[str, str]
+) -> dict[str, tuple[str, ...]]:
     """Expand ``{"heel": "{S}.Heel"}`` to ``{"R_heel": "R.Heel", "L_heel": "L.Heel"}``."""
     out: dict[str, tuple[str, ...]] = {}
     for side, letter in sides.items():

@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["foot_geometry", "midstance_frames", "pitch_down", "pitch_forward", "pitch_up", "rotate"]
 
@@ -41,7 +42,7 @@ def pitch_forward(back: np.ndarray, front: np.ndarray) -> np.ndarray:
     return np.arctan2(-dz, dx)
 
 
-def rotate(pitch: np.ndarray, vec: np.ndarray) -> np.ndarray:
+def rotate(pitch: np.ndarray, vec: ArrayLike) -> np.ndarray:
     """(T, 2) sagittal (x, z) vectors ``vec`` turned by ``pitch`` [rad] about +y.
 
     ``rotate(p, (1, 0))`` points forward and ``p`` down, so a forward vector of pitch 0 turned

@@ -14,10 +14,11 @@ from gaitlab.segments._base import SegmentRow, SegmentTable, combine_rows
 
 __all__ = ["DELEVA_FEMALE", "DELEVA_MALE"]
 
+# Stature of the reference subjects [mm].
+_STATURE = {"male": 1741.0, "female": 1735.0}
 # name: (mass %, length mm, CoM % from cranial/proximal end, r_transverse %)
-_TABLE4 = {
+_TABLE4: dict[str, dict[str, tuple[float, float, float, float]]] = {
     "male": {
-        "stature": 1741.0,
         "head": (6.94, 242.9, 59.76, 37.6),  # vertex to cervicale (C7)
         "trunk": (43.46, 603.3, 44.86, 30.6),  # cervicale to mid-hip joint centres
         "upper_arm": (2.71, 281.7, 57.72, 26.9),
@@ -28,7 +29,6 @@ _TABLE4 = {
         "foot": (1.37, 258.1, 44.15, 24.5),  # heel to toe tip, CoM from the heel
     },
     "female": {
-        "stature": 1735.0,
         "head": (6.68, 243.7, 58.94, 35.9),
         "trunk": (42.57, 614.8, 41.51, 33.9),
         "upper_arm": (2.55, 275.1, 57.54, 26.0),
@@ -48,15 +48,15 @@ _HEEL_SHARE = 0.20
 
 def _table(sex: str) -> SegmentTable:
     t = _TABLE4[sex]
-    h = float(t["stature"])  # type: ignore[arg-type]
+    h = _STATURE[sex]
 
     def hanging(name: str) -> SegmentRow:
-        mass, length, com, gyr = t[name]  # type: ignore[misc]
+        mass, length, com, gyr = t[name]
         return SegmentRow(mass / 100, length / h, 0.0, -com / 100 * length / h, gyr / 100 * length / h)
 
-    head_m, head_len, head_com, head_r = t["head"]  # type: ignore[misc]
-    trunk_m, trunk_len, trunk_com, trunk_r = t["trunk"]  # type: ignore[misc]
-    hip_height = _ANKLE + (t["shank"][1] + t["thigh"][1]) / h  # type: ignore[index]
+    head_m, head_len, head_com, head_r = t["head"]
+    trunk_m, trunk_len, trunk_com, trunk_r = t["trunk"]
+    hip_height = _ANKLE + (t["shank"][1] + t["thigh"][1]) / h
     shoulder = _SHOULDER_HEIGHT - hip_height
     # Rows in the trunk frame (origin mid-hip, z up): the trunk's CoM lies trunk_com % of its
     # length below cervicale, the head's head_com % below the vertex.
@@ -71,7 +71,7 @@ def _table(sex: str) -> SegmentTable:
     forearm, hand = hanging("forearm"), hanging("hand")
     forearm_hand = combine_rows([(forearm, 0.0, 0.0), (hand, 0.0, -forearm.length)])
 
-    foot_m, foot_len, foot_com, foot_r = t["foot"]  # type: ignore[misc]
+    foot_m, foot_len, foot_com, foot_r = t["foot"]
     heel = _HEEL_SHARE * foot_len / h
     foot = SegmentRow(
         foot_m / 100,

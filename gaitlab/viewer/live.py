@@ -96,7 +96,9 @@ def _window_class() -> type:
     mc = _meshcat()
     import zmq  # meshcat's own dependency
 
-    class Window(mc.visualizer.ViewerWindow):
+    viewer_window: Any = mc.visualizer.ViewerWindow  # a name: mypy takes no attribute of an Any as a base
+
+    class Window(viewer_window):
         """meshcat's window with bounded waits: a silent server raises instead of hanging."""
 
         def connect_zmq(self) -> None:
