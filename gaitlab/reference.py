@@ -94,13 +94,14 @@ class ReferenceGait:
         k = int(np.searchsorted(self.time_s, tw, side="right")) - 1
         return str(self.stance[max(k, 0)])  # type: ignore[return-value]
 
+    def _wrap_many(self, times: np.ndarray) -> np.ndarray:
+        if self.period_s is None:
+            return np.clip(times, self.time_s[0], self.time_s[-1])
+        return self.time_s[0] + np.mod(times - self.time_s[0], self.period_s)
+
     def states_at(self, times: np.ndarray, stance: Stance) -> tuple[np.ndarray, np.ndarray]:
         """Reference (q, v), each (N, 11), at many times, in trunk-pitch coordinates."""
-        times = np.asarray(times, dtype=float)
-        if self.period_s is None:
-            tw = np.clip(times, self.time_s[0], self.time_s[-1])
-        else:
-            tw = self.time_s[0] + np.mod(times - self.time_s[0], self.period_s)
+        tw = self._wrap_many(np.asarray(times, dtype=float))
         return self._splines["q"](tw), self._splines["v"](tw)
 
     def state_at(self, t: float, stance: Stance) -> tuple[np.ndarray, np.ndarray]:
@@ -118,10 +119,18 @@ class ReferenceGait:
         ``stance`` model when one is named (so a switch that falls between samples is exact);
         a sampled one interpolates within the reference's own stance phases.
         """
+        times = np.asarray(times, dtype=float)
         exact = self._splines.get("exact")
         if exact is not None:
-            return exact(np.asarray(times, dtype=float), stance)
-        return np.array([self.torque_at(t) for t in times])
+            return exact(times, stance)
+        tw = self._wrap_many(times)
+        phases = self._splines["phases"]
+        which = np.maximum(np.searchsorted([p[0] for p in phases], tw, side="right") - 1, 0)
+        out = np.empty((times.size, self.torques_nm.shape[1]))
+        for k in np.unique(which):
+            rows = which == k
+            out[rows] = phases[k][2](tw[rows])
+        return out
 
     def torque_at(self, t: float) -> np.ndarray:
         """Reference torques at time t (the phase of the reference stance at t)."""
@@ -175,18 +184,29 @@ class ReferenceGait:
 
     @classmethod
     def from_inverse_dynamics(cls, result: InverseDynamics, *, periodic: bool = False) -> ReferenceGait:
-        """A measured (or any) sequence and its inverse-dynamics torques."""
-        period = (
-            float(result.time_s[-1] - result.time_s[0] + np.median(np.diff(result.time_s)))
-            if periodic
-            else None
-        )
+        """A measured (or any) sequence and its inverse-dynamics torques.
+
+        A one-sample stance phase at either end (a recording that stops just after a heel
+        strike, or starts just before one) holds no motion to interpolate and is left out;
+        ``metadata['trimmed_frames']`` counts the frames left out at (start, end).
+        """
+        st = np.asarray(result.stance)
+        keep = slice(0, len(st))
+        if len(st) > 2 and st[0] != st[1]:
+            keep = slice(1, keep.stop)
+        if len(st) > 2 and st[-1] != st[-2]:
+            keep = slice(keep.start, len(st) - 1)
+        time = result.time_s[keep]
+        period = float(time[-1] - time[0] + np.median(np.diff(time))) if periodic else None
+        meta = dict(result.metadata)
+        if keep != slice(0, len(st)):
+            meta["trimmed_frames"] = (keep.start, len(st) - keep.stop)
         return cls(
-            result.time_s,
-            result.stance,
-            result.angles_rad,
-            result.velocities_radps,
-            result.torques_nm,
+            time,
+            st[keep],
+            result.angles_rad[keep],
+            result.velocities_radps[keep],
+            result.torques_nm[keep],
             period,
-            dict(result.metadata),
+            meta,
         )

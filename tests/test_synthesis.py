@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -221,3 +223,38 @@ def test_auto_engine_never_waits_for_a_build(
     monkeypatch.setattr(fastloop, "built", lambda: True)
     walk = synthesize(body, reference, steps=1, step_s=5e-3)
     assert walk.metadata["engine"] == ("compiled" if fastloop._load() is not None else "python")
+
+
+# --- references from inverse dynamics (the measured-data path) -----------------------------------
+
+
+@pytest.fixture(scope="module")
+def sampled(body: gaitlab.Body) -> gaitlab.InverseDynamics:
+    # three strides at 200 Hz: the last frame is the first of a fourth stride's right stance
+    gait = gaitlab.normal_gait(strides=3, rate_hz=200)
+    return gaitlab.inverse_dynamics(gaitlab.GaitModel.from_body(body), gait)
+
+
+def test_reference_from_inverse_dynamics_drops_a_lone_end_sample(sampled) -> None:
+    ref = ReferenceGait.from_inverse_dynamics(sampled)
+    assert ref.metadata["trimmed_frames"] == (0, 1)
+    assert len(ref.time_s) == len(sampled.time_s) - 1
+    interior = np.array(sampled.stance)
+    interior[100] = "left" if interior[100] == "right" else "right"  # a one-frame phase inside
+    broken = dataclasses.replace(sampled, stance=interior)
+    with pytest.raises(gaitlab.GaitlabError, match="stance phase at frame 100 has 1 sample"):
+        ReferenceGait.from_inverse_dynamics(broken)
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_sampled_reference_torques_at_many_times_equal_one_at_a_time(sampled, periodic: bool) -> None:
+    ref = ReferenceGait.from_inverse_dynamics(sampled, periodic=periodic)
+    times = np.linspace(-0.5, 4.0, 901)  # before, across and past the recording
+    one_by_one = np.array([ref.torque_at(t) for t in times])
+    np.testing.assert_array_equal(ref.torques_at(times), one_by_one)
+
+
+def test_tracking_a_sampled_reference(body: gaitlab.Body, sampled) -> None:
+    ref = ReferenceGait.from_inverse_dynamics(sampled)
+    walk = synthesize(body, ref, steps=4, step_s=1e-3)
+    assert _rms_deg(walk, ref) < 1.5  # measured 0.63 deg: splines of 200 Hz samples, filtered
