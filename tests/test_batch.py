@@ -263,6 +263,16 @@ def test_dask_local_cluster_writes_what_local_workers_write(tmp_path):
         n_workers=2, processes=True, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
     ) as cluster:
         remote = run_batch(data, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
+        angles_trial(tmp_path / "slow", strides=30)
+        late = run_batch(
+            tmp_path / "slow", tmp_path / "late", scheduler=cluster.scheduler_address, trial_timeout_s=0.001, progress=False
+        )  # fmt: skip
+    (row,) = late.results
+    assert (row.status, row.error) == ("failed", "TrialTimeout")
+    assert (
+        "walk.csv: still running after 0.001 s (trial_timeout_s); its Dask task was given up" in row.message
+    )
+    assert not (tmp_path / "late" / "walk").exists()
     assert [(r.trial, r.status, r.error) for r in remote.results] == [
         (r.trial, r.status, r.error) for r in local.results
     ]

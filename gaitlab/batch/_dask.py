@@ -3,18 +3,23 @@
 ``distributed`` is imported only here, and only when a scheduler is given (``pip install
 'gaitlab[dask]'``). The tasks run :func:`~gaitlab.batch.trial.process_trial` on workers that see
 the data folder at the same path; a task that fails for the cluster's sake (a killed worker, a
-lost connection) becomes a :class:`~gaitlab.batch.WorkerCrashed` row. There is no per-trial time
-limit on this path.
+lost connection) becomes a :class:`~gaitlab.batch.WorkerCrashed` row. ``trial_timeout_s``
+applies from inside the task: the trial runs in a thread of the worker, and when it is still
+running at the limit the task returns a :class:`~gaitlab.batch.TrialTimeout` row. A thread
+cannot be stopped, so that trial's thread runs on in the worker until it returns (its result
+is dropped); the batch goes on.
 """
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Iterable
 from typing import Any
 
-from gaitlab.batch._errors import BatchError, WorkerCrashed
-from gaitlab.batch.trial import TrialOutcome, _Job, _Report, process_trial
+from gaitlab.batch._errors import BatchError, TrialTimeout, WorkerCrashed
+from gaitlab.batch.discovery import TrialInputs
+from gaitlab.batch.trial import TrialOutcome, TrialParameters, _Job, _Report, process_trial
 
 
 def _distributed(scheduler: str) -> Any:
@@ -38,12 +43,43 @@ def _connect(scheduler: str) -> Any:
         raise BatchError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}") from exc
 
 
-def _run_dask(client: Any, data_dir: str, jobs: Iterable[_Job], report: _Report) -> None:
+def _process_within(
+    data_dir: str, inputs: TrialInputs, params: TrialParameters, timeout_s: float | None
+) -> TrialOutcome:
+    """:func:`process_trial`, or a TrialTimeout outcome when it runs past ``timeout_s`` [s]."""
+    if timeout_s is None:
+        return process_trial(data_dir, inputs, params)
+    done: list[TrialOutcome] = []
+    worker = threading.Thread(
+        target=lambda: done.append(process_trial(data_dir, inputs, params)),
+        name=f"gaitlab-trial-{inputs.name}",
+        daemon=True,
+    )
+    worker.start()
+    worker.join(timeout_s)
+    if done:
+        return done[0]
+    exc = TrialTimeout(
+        f"{inputs.path}: still running after {timeout_s:g} s (trial_timeout_s); its Dask task "
+        "was given up (the trial's thread runs on in the worker)"
+    )
+    return TrialOutcome(inputs.name, False, error=type(exc).__name__, message=str(exc), seconds=timeout_s)
+
+
+def _run_dask(
+    client: Any, data_dir: str, jobs: Iterable[_Job], report: _Report, timeout_s: float | None = None
+) -> None:
     from distributed import as_completed
 
     futures = {
         client.submit(
-            process_trial, data_dir, inputs, params, key=f"gaitlab-trial-{k}-{time.time_ns()}", pure=False
+            _process_within,
+            data_dir,
+            inputs,
+            params,
+            timeout_s,
+            key=f"gaitlab-trial-{k}-{time.time_ns()}",
+            pure=False,
         ): inputs
         for k, (inputs, params) in enumerate(jobs)
     }

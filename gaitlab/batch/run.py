@@ -93,7 +93,8 @@ def run_batch(
             study's top-down mode), ``grf`` or ``study``.
         progress: print a progress bar (stderr) and the summary table (stdout).
         mass_kg, height_m, table, max_gap, trim, reader_kwargs: see :class:`TrialParameters`.
-        trial_timeout_s: stop a trial's worker after this long [s] (local workers only).
+        trial_timeout_s: fail a trial still running after this long [s]: its local worker is
+            stopped; on Dask the task gives it up (its thread runs on in the worker).
         extensions: trial file extensions.
         matrices: distance matrices of the gait cycles, as ``"signal:method"``: signal
             ``angles`` or ``torques``, method ``dtw``, ``gap``, ``frobenius`` or ``martin``
@@ -166,7 +167,7 @@ def run_batch(
         out.mkdir(parents=True, exist_ok=True)
         _write_json(out / "manifest.json", manifest)
         if client is not None:
-            _run_dask(client, str(base), todo, report)
+            _run_dask(client, str(base), todo, report, trial_timeout_s)
         elif workers == 0:
             for job in todo:
                 report(process_trial(str(base), *job))
