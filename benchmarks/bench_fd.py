@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -157,6 +158,16 @@ def main() -> int:
         t_mc = min(t_mc, best(run_mujoco_constant, 1))
         t_mp = min(t_mp, best(run_mujoco_pd, 1))
     report_gaitlab(t_gl)
+    # memory: tracemalloc's peak (Python and NumPy allocations) against the walk it returns
+    tracemalloc.start()
+    run_gaitlab()
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    out_bytes = sum(a.nbytes for a in (walk.angles_rad, walk.velocities_radps, walk.torques_nm, walk.pivot_m))
+    print(
+        f"memory: tracemalloc peak of one synthesize call {peak / 1e6:.1f} MB = "
+        f"{peak / out_bytes:.1f}x the arrays of the walk it returns ({out_bytes / 1e6:.2f} MB at 100 Hz)"
+    )
     print(
         f"MuJoCo mj_step RK4, constant gravity-compensating torques: {n_steps} steps in {t_mc:.3f} s -> "
         f"{1e3 * t_mc / sim_s:.2f} ms per simulated second ({1e6 * t_mc / n_steps / 4:.2f} us per RK4 stage)"
