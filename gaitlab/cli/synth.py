@@ -70,6 +70,13 @@ def add_synth(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default="event",
         help="heel strike when the swing heel reaches the floor (default), or at the reference's times",
     )
+    p.add_argument(
+        "--engine",
+        choices=("auto", "compiled", "python"),
+        default="auto",
+        help="stepping loop: the compiled one when already built (default), compiled (builds it "
+        "on first use, about 30 s), or Python",
+    )
     add_body_args(p)
     add_smoothing_args(p)
     add_output_args(p, "OUT.csv")
@@ -123,6 +130,7 @@ def cmd_synth(a: argparse.Namespace) -> int:
         step_s=a.step,
         rate_hz=a.rate,
         switching=a.switching,
+        engine=a.engine,
     )
     spec = walk.metadata["spec"]
     comments = {"synthetic": "true", "spec": json.dumps(spec), "reference": source, "units": "rad"}
@@ -150,7 +158,7 @@ def cmd_synth(a: argparse.Namespace) -> int:
     switches = np.flatnonzero(walk.stance[1:] != walk.stance[:-1]) + 1
     print(
         f"gaitlab synth: {spec['condition']} walk, {a.steps} steps, {walk.time_s[-1]:.2f} s simulated "
-        f"in {time.perf_counter() - t0:.2f} s; reference: {source}"
+        f"in {time.perf_counter() - t0:.2f} s ({walk.metadata['engine']} loop); reference: {source}"
     )
     print(f"  spec: {json.dumps(spec)}")
     print(
