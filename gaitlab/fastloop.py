@@ -1,10 +1,13 @@
 """Compiled RK4 inner loop for gait synthesis (synthesis → **fastloop** → _fastloop.cpp).
 
 :func:`integrate_phase` runs :func:`gaitlab.stepping.integrate_phase` compiled (None when it can't):
-same arguments, same returned ``(qs, vs, taus)``, same
+same arguments, same returned ``(qs, vs, taus, stop)`` (the heel-strike step included), same
 :class:`~gaitlab.forward.SimulationDiverged` at the same time with the same message, but the
 RK4 stages and Pinocchio's ABA run in C++ (``_fastloop.cpp``) instead of one Python call per
-stage. It falls back to the Python loop by itself when the compiled core can't run.
+stage. The C++ model is the Python model's chain with every joint turned into a revolute-y
+joint (see :func:`_handle`), so Pinocchio's model is instantiated over one joint type.
+:func:`built` says whether the library is ready without building it (``engine="auto"``);
+:func:`time_aba` times one ABA call in the core, the benchmark's baseline.
 
 The C++ source is compiled at first use with the system ``g++`` against the Pinocchio and
 Eigen headers of the ``pin`` and ``cmeel-eigen`` wheels (their ``cmeel.prefix``) into a cache
