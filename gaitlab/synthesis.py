@@ -210,10 +210,9 @@ def synthesize(
         "engine": "+".join(sorted(ran)),
         "schedule_fallbacks": fallbacks,
         "spec": condition.to_metadata(),
-        "step_s": h,
+        "step_s": step_s,  # the requested step; each phase divides its duration evenly near it
         **dict(metadata or {}),
     }
-    meta["step_s"] = step_s
     return Synthesis(*columns, metadata=meta)
 
 
