@@ -26,6 +26,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 import weakref
 from pathlib import Path
 from typing import Any
@@ -49,6 +50,8 @@ _lib: Any = None
 _error: str | None = None
 _tried = False
 _handles: dict[int, Any] = {}  # id(pinocchio.Model) -> C model handle
+# ctypes lets go of the GIL during a call and a handle holds one Pinocchio Data: one call at a time
+_busy: dict[int, threading.Lock] = {}  # id(pinocchio.Model) -> its handle's lock
 _layouts: dict[
     int, tuple[np.ndarray, np.ndarray, int, list[np.ndarray]]
 ] = {}  # id(pinocchio.Model) -> _layout
@@ -242,6 +245,7 @@ def _handle(model: Any) -> Any:
     if not ptr:
         return None
     _handles[key] = ptr
+    _busy[key] = threading.Lock()
     weakref.finalize(model, _release, key)
     return ptr
 
@@ -254,7 +258,8 @@ def time_aba(sm: Any, q: np.ndarray, v: np.ndarray, tau: np.ndarray, reps: int =
         return None
     perm = _layout(sm)[0]
     q, v, tau = (np.ascontiguousarray(np.asarray(x, dtype=float)[perm]) for x in (q, v, tau))
-    return float(_lib.fl_time_aba(handle, _ptr(q), _ptr(v), _ptr(tau), int(reps))) * 1e-9
+    with _busy[id(sm.model)]:
+        return float(_lib.fl_time_aba(handle, _ptr(q), _ptr(v), _ptr(tau), int(reps))) * 1e-9
 
 
 def _layout(sm: Any) -> tuple[np.ndarray, np.ndarray, int, list[np.ndarray]]:
@@ -280,8 +285,10 @@ def _layout(sm: Any) -> tuple[np.ndarray, np.ndarray, int, list[np.ndarray]]:
 
 def _release(key: int) -> None:
     ptr = _handles.pop(key, None)
+    lock = _busy.pop(key, threading.Lock())
     if ptr and _lib is not None:
-        _lib.fl_model_free(ptr)
+        with lock:  # a call in flight ends first (the model is gone, so none can start)
+            _lib.fl_model_free(ptr)
 
 
 def integrate_phase(
@@ -336,11 +343,12 @@ def integrate_phase(
             joints[k] = placed.parentJoint
             points[3 * k : 3 * k + 3] = flips[placed.parentJoint].T @ placed.placement.act(np.asarray(point))
     stop = np.full(1, -1, dtype=np.int64)
-    bad = _lib.fl_rk4(
-        handle, n, h, _ptr(q0), _ptr(v0), _ptr(ff), _ptr(qr), _ptr(vr), _ptr(kpm), _ptr(kdm),
-        hip_id, first, _ptr(joints), _ptr(points), pivot_z, floor_z,
-        _ptr(qs), _ptr(vs), _ptr(taus), _ptr(hip_z), _ptr(stop),
-    )  # fmt: skip
+    with _busy[id(sm.model)]:
+        bad = _lib.fl_rk4(
+            handle, n, h, _ptr(q0), _ptr(v0), _ptr(ff), _ptr(qr), _ptr(vr), _ptr(kpm), _ptr(kdm),
+            hip_id, first, _ptr(joints), _ptr(points), pivot_z, floor_z,
+            _ptr(qs), _ptr(vs), _ptr(taus), _ptr(hip_z), _ptr(stop),
+        )  # fmt: skip
     if bad == -2:
         return None
     first_bad = n + 1 if bad < 0 else int(bad)

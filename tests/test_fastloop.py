@@ -143,3 +143,23 @@ def test_compiled_loop_stops_at_the_same_heel_strike(body, model, reference, sta
     for name, e, g in zip(("qs", "vs", "taus"), expected, got):
         assert g.shape == e.shape == (stop + 1, 11), name
         np.testing.assert_allclose(g, e, rtol=0, atol=1e-9, err_msg=name)
+
+
+def test_threads_sharing_a_model_get_the_sequential_result(body, model, reference) -> None:
+    import threading
+
+    args = _phase_args(body, model, reference, "right", DEFAULT_TRACKING)
+    expected = fastloop.integrate_phase(*args)
+    results: list = []
+    threads = [
+        threading.Thread(target=lambda: results.extend(fastloop.integrate_phase(*args) for _ in range(4)))
+        for _ in range(3)
+    ]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(results) == 12
+    for got in results:
+        for e, g in zip(expected[:3], got[:3]):
+            np.testing.assert_array_equal(g, e)  # one Pinocchio Data per model: calls take turns
