@@ -46,6 +46,15 @@ class MujocoChain:
         mujoco.mj_inverse(self.model, d)
         return d.qfrc_inverse[self.dof].copy()
 
+    def forward(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Accelerations (11,) in public order under joint torques ``tau``."""
+        d = self.data
+        d.qpos[self.qpos], d.qvel[self.dof] = q, v
+        d.qfrc_applied[:] = 0.0
+        d.qfrc_applied[self.dof] = tau
+        mujoco.mj_forward(self.model, d)
+        return d.qacc[self.dof].copy()
+
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """M (11×11) in public order."""
         d = self.data
@@ -128,3 +137,15 @@ def test_mass_matrices_agree(engines: tuple[gaitlab.StanceModel, MujocoChain]) -
         expected = mj.mass_matrix(qk)
         err = np.abs(mass - expected).max()
         assert err < MASS_ATOL, f"{sm.stance} stance: |M_gaitlab - M_MuJoCo| = {err:.3g} at q = {qk}"
+
+
+def test_forward_accelerations_agree(engines: tuple[gaitlab.StanceModel, MujocoChain]) -> None:
+    # Pinocchio's ABA (the fast path of synthesis) against MuJoCo's forward dynamics
+    sm, mj = engines
+    q, v, tau = _states(13)
+    tau = tau * 10.0  # up to 200 N m
+    for qk, vk, tk in zip(q, v, tau, strict=True):
+        ours = gaitlab.forward_accelerations(sm, qk, vk, tk)
+        theirs = mj.forward(qk, vk, tk)
+        scale = max(1.0, float(np.abs(theirs).max()))
+        assert np.abs(ours - theirs).max() < 1e-8 * scale, f"{sm.stance}: qdd differ at q = {qk}"
