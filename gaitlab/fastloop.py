@@ -52,6 +52,7 @@ _tried = False
 _handles: dict[int, Any] = {}  # id(pinocchio.Model) -> C model handle
 # ctypes lets go of the GIL during a call and a handle holds one Pinocchio Data: one call at a time
 _busy: dict[int, threading.Lock] = {}  # id(pinocchio.Model) -> its handle's lock
+_reordered: dict[tuple[int, ...], Any] = {}  # ids of (model, read-only inputs) -> model-order copies
 _layouts: dict[
     int, tuple[np.ndarray, np.ndarray, int, list[np.ndarray]]
 ] = {}  # id(pinocchio.Model) -> _layout
@@ -283,6 +284,23 @@ def _layout(sm: Any) -> tuple[np.ndarray, np.ndarray, int, list[np.ndarray]]:
     return _layouts[key]
 
 
+def _model_order(sm: Any, perm: np.ndarray, arrays: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+    """(tau_ff, q_ref, v_ref, kp, kd) in model order, C-contiguous. Read-only inputs (a phase
+    that synthesis prepared once and replays) are reordered once and the copies kept while
+    the inputs live; writable ones are reordered on every call."""
+    key = (id(sm.model), *map(id, arrays))
+    hit = _reordered.get(key)
+    if hit is not None and all(ref() is a for ref, a in zip(hit[0], arrays)):
+        return hit[1]
+    ff, qr, vr = (np.ascontiguousarray(x[:, perm], dtype=float) for x in arrays[:3])
+    kpm, kdm = (np.ascontiguousarray(x[perm][:, perm], dtype=float) for x in arrays[3:])
+    out = (ff, qr, vr, kpm, kdm)
+    if not any(a.flags.writeable for a in arrays):
+        _reordered[key] = ([weakref.ref(a) for a in arrays], out)
+        weakref.finalize(arrays[0], _reordered.pop, key, None)
+    return out
+
+
 def _release(key: int) -> None:
     ptr = _handles.pop(key, None)
     lock = _busy.pop(key, threading.Lock())
@@ -327,8 +345,7 @@ def integrate_phase(
     idx = sm.index
     n = (times.size - 1) // 2
     h = float(times[2] - times[0])
-    ff, qr, vr = (np.ascontiguousarray(x[:, perm], dtype=float) for x in (tau_ff, q_ref, v_ref))
-    kpm, kdm = (np.ascontiguousarray(x[perm][:, perm], dtype=float) for x in (kp, kd))
+    ff, qr, vr, kpm, kdm = _model_order(sm, perm, (tau_ff, q_ref, v_ref, kp, kd))
     q0, v0 = np.ascontiguousarray(q[perm], dtype=float), np.ascontiguousarray(v[perm], dtype=float)
     qs, vs, taus = np.empty((n + 1, idx.size)), np.empty((n + 1, idx.size)), np.empty((n + 1, idx.size))
     hip_z = np.full(n + 1, np.nan)

@@ -220,6 +220,9 @@ class GaitModel:
         generated chains (equal chains, equal model).
         """
         cache = _shared.__dict__.setdefault("models", OrderedDict())
+        for model in cache.values():
+            if model.body is body:  # the very same body object: no chains to compare
+                return model
         key = (stance_chain(body, "right"), stance_chain(body, "left"))
         try:
             model = cache.pop(key)

@@ -176,6 +176,8 @@ def synthesize(
         if inputs is None:
             inputs = _phase_inputs(body, reference, condition, tracking, sm, times, r0 + stage / c, c)
             if key:
+                for a in inputs:
+                    a.setflags(write=False)  # replayed as is; the compiled loop keeps its reordering
                 prepared[key] = inputs
         tau_ff, q_ref, v_ref, kp, kd = inputs
         landing = (

@@ -163,3 +163,17 @@ def test_threads_sharing_a_model_get_the_sequential_result(body, model, referenc
     for got in results:
         for e, g in zip(expected[:3], got[:3]):
             np.testing.assert_array_equal(g, e)  # one Pinocchio Data per model: calls take turns
+
+
+def test_read_only_phase_inputs_are_reordered_once(body, model, reference) -> None:
+    sm = model["right"]
+    perm = fastloop._layout(sm)[0]
+    inputs = tuple(np.array(a) for a in _phase_args(body, model, reference, "right", DEFAULT_TRACKING)[4:9])
+    fresh = fastloop._model_order(sm, perm, inputs)
+    assert fastloop._model_order(sm, perm, inputs)[0] is not fresh[0]  # writable: reordered every call
+    for a in inputs:
+        a.setflags(write=False)
+    kept = fastloop._model_order(sm, perm, inputs)
+    assert all(x is y for x, y in zip(kept, fastloop._model_order(sm, perm, inputs)))
+    for x, y in zip(kept, fresh):
+        np.testing.assert_array_equal(x, y)
