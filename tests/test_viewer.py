@@ -395,3 +395,21 @@ def test_quaternions_equal_eigens_with_the_same_sign() -> None:
     rotations += [pin.utils.rotate("y", a) for a in np.linspace(-np.pi, np.pi, 361)]  # all branches
     for r in rotations:
         np.testing.assert_allclose(_quaternion(r), pin.Quaternion(r).coeffs(), rtol=0, atol=1e-15)
+
+
+def test_floor_steps_with_a_drifting_stance_foot(
+    body: gaitlab.Body, reference: ReferenceGait, walk4: Synthesis, tmp_path: Path
+) -> None:
+    # scheduled heel strikes land each new pivot a few cm lower (docs/forward_dynamics.md)
+    page = viewer.export_html(walk4, tmp_path / "sched.html", body)
+    clips = _clips(_commands(page))
+    floor = _track(clips["/meshcat/floor"], "position")[:, 2]
+    sole = walk4.pivot_m[:, 1] - body.ground_pivot_height_m  # the stance foot's flat sole
+    np.testing.assert_allclose(floor, sole - 0.005, atol=1e-9)  # the floor box's top at the sole
+    assert floor[-1] < floor[0] - 0.05
+    grid = _track(clips["/meshcat/floor_grid"], "position")[:, 2]
+    np.testing.assert_allclose(grid, sole - sole[0], atol=1e-9)
+    # heel strikes where the heel lands: no drift, a floor that stays put
+    level = synthesize(body, reference, steps=4, rate_hz=RATE_HZ, switching="event")
+    clips = _clips(_commands(viewer.export_html(level, tmp_path / "event.html", body)))
+    assert "/meshcat/floor" not in clips

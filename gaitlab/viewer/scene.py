@@ -198,11 +198,25 @@ def _scene(
         vis["compare"].set_transform(_translation((0.0, SIDE_BY_SIDE_M if side else 0.0, 0.0)))
     if grf is not None:
         _draw_grf(vis, anim, walk, grf)
-    floor_z = -walk.body.ground_pivot_height_m  # the first stance's flat sole
+    # the floor under the stance foot's flat sole: the stance foot's frame sits at its pivot
+    sole_z = np.array([walk.frames[f"foot_{s[0]}"][k, 2, 3] for k, s in enumerate(walk.stance)])
+    sole_z -= walk.body.ground_pivot_height_m
+    floor_z = float(sole_z[0])
     trunk_x = np.concatenate([w.frames["trunk"][:, 0, 3] for w in (walk, other) if w is not None])
     x0, x1 = np.floor(trunk_x.min()) - 1.5, np.ceil(trunk_x.max()) + 1.5
     centre_y = SIDE_BY_SIDE_M / 2 if side else 0.0
     _draw_floor(vis, (x0, x1), (-1.0, 1.0 + 2 * centre_y), floor_z)
+    if np.ptp(sole_z) > 5e-3:  # more than the few mm by which landed heel strikes scatter
+        # a walk whose stance pivots drift in height (heel strikes at the reference's times land
+        # the new foot above or below the old floor): the floor steps with the stance foot
+        # instead of the walker sinking through it
+        keys = ((walk.time_s - walk.time_s[0]) * walk.rate_hz).tolist()
+        drop = sole_z - floor_z
+        centre = np.column_stack([np.full_like(drop, 0.5 * (x0 + x1)), np.full_like(drop, centre_y)])
+        box = np.column_stack([centre, floor_z - 0.005 + drop])
+        grid = np.column_stack([np.zeros((drop.size, 2)), drop])
+        _track(anim, vis["floor"].path, walk.rate_hz, keys, "position", "vector3", box.tolist())
+        _track(anim, vis["floor_grid"].path, walk.rate_hz, keys, "position", "vector3", grid.tolist())
     vis["/Grid"].set_property("visible", False)
     vis["/Axes"].set_property("visible", False)
     # three.js's orbit controls look at the world origin whatever the camera rig does, so the
