@@ -16,15 +16,10 @@ from typing import Any, Literal
 
 import numpy as np
 
+from gaitlab._arrays import frozen_copy
 from gaitlab.errors import MarkerNotFound, ShapeError
 
 __all__ = ["Event", "ForcePlate", "Recording"]
-
-
-def _ro(a: Any, dtype: Any = float) -> np.ndarray:
-    a = np.array(a, dtype=dtype, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)
@@ -56,10 +51,10 @@ class ForcePlate:
             arr = np.asarray(getattr(self, name))
             if arr.shape != (n, 3):
                 raise ShapeError(f"force plate {self.name!r} {name}", f"({n}, 3)", arr.shape)
-            object.__setattr__(self, name, _ro(arr))
-        object.__setattr__(self, "time_s", _ro(self.time_s))
+            object.__setattr__(self, name, frozen_copy(arr, float))
+        object.__setattr__(self, "time_s", frozen_copy(self.time_s, float))
         if self.corners_m is not None:
-            object.__setattr__(self, "corners_m", _ro(self.corners_m))
+            object.__setattr__(self, "corners_m", frozen_copy(self.corners_m, float))
 
     @property
     def rate_hz(self) -> float:
@@ -105,8 +100,8 @@ class Recording:
         if points.shape != (time.shape[0], len(names), 3):
             raise ShapeError("points", f"(T, n, 3) = ({time.shape[0]}, {len(names)}, 3)", points.shape)
         object.__setattr__(self, "point_names", names)
-        object.__setattr__(self, "time_s", _ro(time))
-        object.__setattr__(self, "points_m", _ro(points))
+        object.__setattr__(self, "time_s", frozen_copy(time, float))
+        object.__setattr__(self, "points_m", frozen_copy(points, float))
         object.__setattr__(self, "force_plates", tuple(self.force_plates))
         object.__setattr__(self, "events", tuple(self.events))
         object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))

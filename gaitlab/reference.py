@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from gaitlab._arrays import frozen_copy
 from gaitlab.dynamics import InverseDynamics, rnea_frames
 from gaitlab.errors import GaitlabError
 from gaitlab.joints import BODY_JOINTS, STANCES, Stance
@@ -24,12 +25,6 @@ from gaitlab.normal_gait import load_normal_gait
 from gaitlab.trajectory import from_trunk_pitch, to_trunk_pitch
 
 __all__ = ["ReferenceGait"]
-
-
-def _ro(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,7 +49,7 @@ class ReferenceGait:
 
     def __post_init__(self) -> None:
         for name in ("time_s", "stance", "angles_rad", "velocities_radps", "torques_nm"):
-            object.__setattr__(self, name, _ro(getattr(self, name)))
+            object.__setattr__(self, name, frozen_copy(getattr(self, name)))
         object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
         t, st = self.time_s, self.stance
         bc = "periodic" if self.period_s is not None else "not-a-knot"

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from gaitlab._arrays import frozen_copy
 from gaitlab.body import Body
 from gaitlab.errors import GaitlabError
 from gaitlab.joints import Stance
@@ -34,12 +35,6 @@ from gaitlab.walker import foot_local_points, foot_points, switch_stance
 __all__ = ["DEFAULT_TRACKING", "Synthesis", "Tracking", "synthesize"]
 
 NORMAL = Normal()
-
-
-def _ro(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)
@@ -64,7 +59,7 @@ class Synthesis:
 
     def __post_init__(self) -> None:
         for name in ("time_s", "stance", "angles_rad", "velocities_radps", "torques_nm", "pivot_m"):
-            object.__setattr__(self, name, _ro(getattr(self, name)))
+            object.__setattr__(self, name, frozen_copy(getattr(self, name)))
         object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
 
     def trajectory(self) -> Trajectory:

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from gaitlab._arrays import frozen_copy
 from gaitlab.errors import ShapeError, TrajectoryError
 from gaitlab.joints import JOINTS, N_JOINTS, STANCES, joint_index
 
@@ -23,12 +24,6 @@ __all__ = ["Trajectory", "from_trunk_pitch", "to_trunk_pitch"]
 _G = joint_index("ground")
 # Columns of (hip, knee, ankle) per stance side.
 _LEG = {s: np.array([joint_index(f"{j}_{s[0]}") for j in ("hip", "knee", "ankle")]) for s in STANCES}
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 def _frame_ranges(bad: np.ndarray) -> str:
@@ -116,9 +111,9 @@ class Trajectory:
         if bad.any():
             k = int(np.flatnonzero(bad)[0])
             raise TrajectoryError(f"stance must be 'right' or 'left', got {str(stance[k])!r} at frame {k}")
-        object.__setattr__(self, "time_s", _readonly(time))
-        object.__setattr__(self, "angles_rad", _readonly(angles))
-        object.__setattr__(self, "stance", _readonly(stance))
+        object.__setattr__(self, "time_s", frozen_copy(time))
+        object.__setattr__(self, "angles_rad", frozen_copy(angles))
+        object.__setattr__(self, "stance", frozen_copy(stance))
         object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
 
     @property

@@ -52,6 +52,7 @@ from typing import Any, Literal
 import numpy as np
 import scipy.linalg
 
+from gaitlab._arrays import frozen_copy
 from gaitlab.distances import _gramians
 from gaitlab.distances._gramians import SubspaceError
 from gaitlab.errors import ShapeError
@@ -73,12 +74,6 @@ Metric = Literal["gap", "frobenius", "martin"]
 METRICS: tuple[str, ...] = ("gap", "frobenius", "martin")
 #: Eigenvector condition number above which a basis uses the joint Stein path.
 _MODAL_MAX_COND = 1e8
-
-
-def _readonly(a: Any, dtype: Any = float) -> np.ndarray:
-    out = np.array(a, dtype=dtype, copy=True, order="C")
-    out.setflags(write=False)
-    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,20 +112,22 @@ class SubspaceBasis:
             raise SubspaceError("model matrices: expected finite A, C, K, got NaN or inf entries")
         parts = [_atom(f, c, name) for f, name in ((a, "A"), (a - k @ c, "A - K C"))]
         for name, value in (("A", a), ("C", c), ("K", k)):
-            object.__setattr__(self, name, _readonly(value))
+            object.__setattr__(self, name, frozen_copy(value, float, "C"))
         object.__setattr__(
-            self, "eigenvalues", _readonly(np.concatenate([p.eigenvalues for p in parts]), complex)
+            self, "eigenvalues", frozen_copy(np.concatenate([p.eigenvalues for p in parts]), complex, "C")
         )
         object.__setattr__(
-            self, "modal_outputs", _readonly(np.hstack([p.modal_outputs for p in parts]), complex)
+            self, "modal_outputs", frozen_copy(np.hstack([p.modal_outputs for p in parts]), complex, "C")
         )
         object.__setattr__(
             self,
             "modal_to_orthonormal",
-            _readonly(scipy.linalg.block_diag(*[p.modal_to_orthonormal for p in parts]), complex),
+            frozen_copy(scipy.linalg.block_diag(*[p.modal_to_orthonormal for p in parts]), complex, "C"),
         )
         object.__setattr__(
-            self, "state_to_orthonormal", _readonly(scipy.linalg.block_diag(*[p.whitening for p in parts]))
+            self,
+            "state_to_orthonormal",
+            frozen_copy(scipy.linalg.block_diag(*[p.whitening for p in parts]), float, "C"),
         )
         object.__setattr__(self, "modal", all(p.eigvec_cond < _MODAL_MAX_COND for p in parts))
 

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitlab._arrays import frozen_copy
 from gaitlab.errors import GaitlabError, ShapeError
 from gaitlab.kinematics.calibration import rigid_fit
 from gaitlab.kinematics.pitches import pitch_forward
@@ -65,12 +66,6 @@ class FunctionalError(GaitlabError, ValueError):
     """A functional joint centre or cluster axis cannot be found (too few frames seen)."""
 
 
-def _ro(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float, copy=True)
-    a.setflags(write=False)
-    return a
-
-
 @dataclass(frozen=True)
 class ClusterMotion:
     """The poses of one rigid cluster over a trial.
@@ -88,7 +83,7 @@ class ClusterMotion:
 
     def __post_init__(self) -> None:
         for name in ("reference_m", "rotation", "translation_m"):
-            object.__setattr__(self, name, _ro(getattr(self, name)))
+            object.__setattr__(self, name, frozen_copy(getattr(self, name), float))
 
     @property
     def seen(self) -> np.ndarray:
@@ -156,7 +151,7 @@ class FunctionalCentre:
 
     def __post_init__(self) -> None:
         for name in ("position_m", "proximal_local_m", "distal_local_m", "rotation_content_rad"):
-            object.__setattr__(self, name, _ro(getattr(self, name)))
+            object.__setattr__(self, name, frozen_copy(getattr(self, name), float))
 
 
 def score_centre(

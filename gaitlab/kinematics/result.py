@@ -14,18 +14,13 @@ from typing import Any
 
 import numpy as np
 
+from gaitlab._arrays import frozen_copy
 from gaitlab.errors import ShapeError
 from gaitlab.joints import N_JOINTS, joint_index
 from gaitlab.recording import Event
 from gaitlab.trajectory import Trajectory
 
 __all__ = ["SagittalKinematics"]
-
-
-def _ro(a: Any) -> np.ndarray:
-    a = np.array(a, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)
@@ -65,10 +60,10 @@ class SagittalKinematics:
         if np.shape(self.angles_rad) != (n, N_JOINTS):
             raise ShapeError("angles", f"(T, {N_JOINTS}) with T = {n}", np.shape(self.angles_rad))
         for name in ("time_s", "stance", "angles_rad"):
-            object.__setattr__(self, name, _ro(getattr(self, name)))
+            object.__setattr__(self, name, frozen_copy(getattr(self, name)))
         for name in ("segment_pitch_rad", "points_m"):
             object.__setattr__(
-                self, name, MappingProxyType({k: _ro(v) for k, v in getattr(self, name).items()})
+                self, name, MappingProxyType({k: frozen_copy(v) for k, v in getattr(self, name).items()})
             )
         lengths = {k: float(v) for k, v in self.segment_lengths_m.items()}
         object.__setattr__(self, "segment_lengths_m", MappingProxyType(lengths))
