@@ -1,4 +1,4 @@
-"""Shared fixture factories: named bodies, models, seeded random states, the real-data folder."""
+"""Shared fixture factories: named bodies, the default body and its normal-gait reference, models, seeded random states, the real-data folder."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import gaitlab
+from gaitlab.reference import ReferenceGait
 
 #: Named small bodies reused across tests.
 BODIES = {
@@ -42,6 +43,18 @@ def default_model() -> gaitlab.GaitModel:
 @pytest.fixture(params=sorted(BODIES))
 def any_model(request: pytest.FixtureRequest) -> gaitlab.GaitModel:
     return gaitlab.GaitModel.from_body(make_body(request.param))
+
+
+@pytest.fixture(scope="session")
+def body() -> gaitlab.Body:
+    """The default body: 75 kg, 1.75 m, Winter table."""
+    return gaitlab.build_body(75.0, 1.75)
+
+
+@pytest.fixture(scope="session")
+def reference(body: gaitlab.Body) -> ReferenceGait:
+    """The built-in normal gait on :func:`body`, with its exact torques."""
+    return ReferenceGait.from_normal_gait(gaitlab.GaitModel.from_body(body))
 
 
 @pytest.fixture(scope="session")

@@ -8,7 +8,6 @@ import pytest
 import gaitlab
 from gaitlab import fastloop
 from gaitlab.forward import SimulationDiverged
-from gaitlab.reference import ReferenceGait
 from gaitlab.stepping import HIP_HEIGHT_FRACTION
 from gaitlab.stepping import integrate_phase as python_phase
 from gaitlab.synthesis import NORMAL, _schedule
@@ -23,18 +22,8 @@ STEP_S = 1e-3
 
 
 @pytest.fixture(scope="module")
-def body() -> gaitlab.Body:
-    return gaitlab.build_body(75.0, 1.75)
-
-
-@pytest.fixture(scope="module")
 def model(body: gaitlab.Body) -> gaitlab.GaitModel:
     return gaitlab.GaitModel.from_body(body)
-
-
-@pytest.fixture(scope="module")
-def reference(model: gaitlab.GaitModel) -> ReferenceGait:
-    return ReferenceGait.from_normal_gait(model)
 
 
 def _phase_args(body, model, reference, stance: str, tracking: Tracking) -> tuple:

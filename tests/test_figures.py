@@ -19,16 +19,6 @@ from gaitlab.synthesis import Synthesis, synthesize
 
 
 @pytest.fixture(scope="module")
-def body() -> gaitlab.Body:
-    return gaitlab.build_body(75.0, 1.75)
-
-
-@pytest.fixture(scope="module")
-def reference(body: gaitlab.Body) -> ReferenceGait:
-    return ReferenceGait.from_normal_gait(gaitlab.GaitModel.from_body(body))
-
-
-@pytest.fixture(scope="module")
 def normal(body: gaitlab.Body, reference: ReferenceGait) -> Synthesis:
     return synthesize(body, reference, steps=4)
 

@@ -15,16 +15,6 @@ from gaitlab.synthesis import Synthesis, Tracking, synthesize
 from gaitlab.walker import switch_stance, world_link_positions
 
 
-@pytest.fixture(scope="module")
-def body() -> gaitlab.Body:
-    return gaitlab.build_body(75.0, 1.75)
-
-
-@pytest.fixture(scope="module")
-def reference(body: gaitlab.Body) -> ReferenceGait:
-    return ReferenceGait.from_normal_gait(gaitlab.GaitModel.from_body(body))
-
-
 def _rms_deg(s: Synthesis, reference: ReferenceGait) -> float:
     err = np.array([q - reference.state_at(t, st)[0] for t, st, q in zip(s.time_s, s.stance, s.angles_rad)])
     return float(np.degrees(np.sqrt(np.mean(err**2))))

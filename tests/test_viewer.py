@@ -36,16 +36,6 @@ RATE_HZ = 100.0
 
 
 @pytest.fixture(scope="module")
-def body() -> gaitlab.Body:
-    return gaitlab.build_body(75.0, 1.75)
-
-
-@pytest.fixture(scope="module")
-def reference(body: gaitlab.Body) -> ReferenceGait:
-    return ReferenceGait.from_normal_gait(gaitlab.GaitModel.from_body(body))
-
-
-@pytest.fixture(scope="module")
 def walk4(body: gaitlab.Body, reference: ReferenceGait) -> Synthesis:
     return synthesize(body, reference, steps=4, rate_hz=RATE_HZ)
 
