@@ -24,19 +24,12 @@ import pinocchio as pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from _timing import best_of  # noqa: E402  (the scripts folder is on the path)
+
 import gaitlab  # noqa: E402
 from gaitlab.chain import stance_chain  # noqa: E402
 from gaitlab.reference import ReferenceGait  # noqa: E402
 from gaitlab.synthesis import DEFAULT_TRACKING, synthesize  # noqa: E402
-
-
-def best(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> int:
@@ -99,7 +92,9 @@ def main() -> int:
     q0, v0 = reference.state_at(0.0, "right")
     tau_probe = reference.torques_at(np.array([0.0]), "right")[0]
     qm, vm, tm = (sm.to_model(x) for x in (q0, v0, tau_probe))
-    aba_py = best(lambda: [pin.aba(sm.model, sm.data, qm, vm, tm) for _ in range(5000)], args.repeats) / 5000
+    aba_py = (
+        best_of(args.repeats, lambda: [pin.aba(sm.model, sm.data, qm, vm, tm) for _ in range(5000)]) / 5000
+    )
     print(f"raw pinocchio.aba from Python: {1e6 * aba_py:.2f} us per call")
     if args.engine == "compiled" and fastloop.available():
         aba_c = min(fastloop.time_aba(sm, q0, v0, tau_probe, 50_000) for _ in range(args.repeats))
@@ -112,7 +107,7 @@ def main() -> int:
     try:
         import mujoco
     except ImportError:
-        report_gaitlab(best(run_gaitlab, args.repeats))
+        report_gaitlab(best_of(args.repeats, run_gaitlab))
         print("MuJoCo not installed (pip install mujoco): no comparison")
         return 0
     from tests._mjcf import chain_to_mjcf
@@ -154,9 +149,9 @@ def main() -> int:
     # interleaved rounds, best of each: slow spells of a shared machine hit all three alike
     t_gl = t_mc = t_mp = float("inf")
     for _ in range(args.repeats):
-        t_gl = min(t_gl, best(run_gaitlab, 1))
-        t_mc = min(t_mc, best(run_mujoco_constant, 1))
-        t_mp = min(t_mp, best(run_mujoco_pd, 1))
+        t_gl = min(t_gl, best_of(1, run_gaitlab))
+        t_mc = min(t_mc, best_of(1, run_mujoco_constant))
+        t_mp = min(t_mp, best_of(1, run_mujoco_pd))
     report_gaitlab(t_gl)
     # memory: tracemalloc's peak (Python and NumPy allocations) against the walk it returns
     tracemalloc.start()

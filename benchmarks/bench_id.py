@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 import numpy as np
 import pinocchio as pin
+from _timing import best_of  # the scripts folder is on the path
 
 import gaitlab
 from gaitlab.differentiate import derivatives
@@ -51,15 +51,6 @@ def walking(frames: int, rate_hz: float = 100.0) -> gaitlab.Trajectory:
         angles = from_trunk_pitch(trunk_coords, stance)
     print(f"states: {frames} frames at {rate_hz:g} Hz from {source}")
     return gaitlab.Trajectory(time_s, stance, angles, {"source": "bench_id"})
-
-
-def best_of(repeats: int, fn) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> int:
