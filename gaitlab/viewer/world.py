@@ -185,14 +185,13 @@ def _proximal_offsets(model: GaitModel) -> dict[str, dict[str, np.ndarray]]:
     for side in STANCES:
         sm = model[side]
         zero = np.zeros(sm.n_coordinates)
+        limbs = [link for link in LINKS if link != "trunk"]
         frames = dict(zip(LINKS, sm.frame_placements(zero, LINKS)))
-        out[side] = {}
-        for link in LINKS:
-            offset = np.zeros(3)
-            if link != "trunk":
-                joint = f"{_PROXIMAL_JOINT[segment_kind(link)]}_{link[-1]}"
-                # at q = 0 every frame is aligned with the world, so world offsets are local ones
-                offset = sm.joint_placements(zero, (joint,))[0, :3, 3] - frames[link][:3, 3]
-                offset[1] = 0.0  # the stance hip joint sits mid-pelvis; the thigh frame has its y
+        joints = sm.joint_placements(zero, [f"{_PROXIMAL_JOINT[segment_kind(k)]}_{k[-1]}" for k in limbs])
+        out[side] = {"trunk": np.zeros(3)}
+        for link, joint in zip(limbs, joints):
+            # at q = 0 every frame is aligned with the world, so world offsets are local ones
+            offset = joint[:3, 3] - frames[link][:3, 3]
+            offset[1] = 0.0  # the stance hip joint sits mid-pelvis; the thigh frame has its y
             out[side][link] = offset
     return out
