@@ -7,7 +7,7 @@
     workers = 0 (in this process: the baseline), 1 and 2. Trials/s is over the whole call
     (discovery, checksums, worker start, writing, manifest).
 (b) Matrices: ``N`` seeded random walks (91-111 frames, 11 channels) through
-    :func:`gaitlab.batch_matrix.blockwise_matrix` (blocks of ``--block``), DTW (Sakoe-Chiba
+    :func:`gaitlab.batch.matrix.blockwise_matrix` (blocks of ``--block``), DTW (Sakoe-Chiba
     radius 10, the study's) and the gap metric (order-8 models, fitted once per sequence).
     The baseline is one :func:`~gaitlab.distances.cdist_dtw` / ``cdist_subspace`` call on the
     whole set. Pairs/s counts N (N - 1) / 2 pairs. Memory peaks are tracemalloc's (Python and
@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitlab.batch import run_batch
-from gaitlab.batch_matrix import blockwise_matrix
+from gaitlab.batch.matrix import blockwise_matrix
 from gaitlab.distances import cdist_dtw, cdist_subspace
 from gaitlab.distances.cdist import fit_bases
 

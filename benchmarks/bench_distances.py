@@ -27,8 +27,8 @@ from collections.abc import Callable
 import numpy as np
 import scipy.linalg
 
-from gaitlab.arma import LinearDynamicalSystem
-from gaitlab.distances import SubspaceBasis, _dtw_backend, _gramians, cdist_dtw, cdist_subspace
+from gaitlab.distances.arma import LinearDynamicalSystem
+from gaitlab.distances import SubspaceBasis, dtw_backend, gramians, cdist_dtw, cdist_subspace
 from gaitlab.distances.cdist import _n_jobs, _parallel
 from gaitlab.distances.dtw import band_rows, options
 
@@ -74,9 +74,9 @@ def bench_dtw(repeats: int, radius: float | None) -> bool:
     seqs = random_walks(np.random.default_rng(20240601))
     band = None if radius is None else "sakoe_chiba"
     opts = options(band, 10.0 if radius is None else radius, 2.0, "sqeuclidean")
-    lib = _dtw_backend.c_library()
+    lib = dtw_backend.c_library()
     print(
-        f"\n(a) DTW, {N_SEQ} x {N_SEQ} matrix, {D} channels, band={band}, radius={radius}, backend {_dtw_backend.backend_name()}"
+        f"\n(a) DTW, {N_SEQ} x {N_SEQ} matrix, {D} channels, band={band}, radius={radius}, backend {dtw_backend.backend_name()}"
     )
     if lib is None:
         print("    no compiled core; the comparison needs it: FAIL")
@@ -136,8 +136,8 @@ def bench_subspace(repeats: int) -> bool:
     sample = list(zip(i[::45], j[::45]))
     t_naive = best_of(max(1, repeats // 2), lambda: [naive_sines2(bases[a], bases[b]) for a, b in sample])[0]
     t_naive /= len(sample)
-    stack = _gramians.ModalStack.of(bases)
-    fast = _gramians.modal_reduce(stack, stack, i[::45], j[::45], "sines2")
+    stack = gramians.ModalStack.of(bases)
+    fast = gramians.modal_reduce(stack, stack, i[::45], j[::45], "sines2")
     naive = np.array([naive_sines2(bases[a], bases[b]) for a, b in sample])
     err = float(np.max(np.abs(np.sqrt(1 - naive) - np.sqrt(1 - fast))))
     print(
@@ -165,14 +165,14 @@ def bench_subspace(repeats: int) -> bool:
     return ok
 
 
-def _angles(stack: _gramians.ModalStack, i: np.ndarray, j: np.ndarray, jobs: int = 1) -> np.ndarray:
+def _angles(stack: gramians.ModalStack, i: np.ndarray, j: np.ndarray, jobs: int = 1) -> np.ndarray:
     """All subspace angles of the pairs (the work of cdist_subspace, keeping every angle)."""
     out = np.empty((len(i), 2 * stack.order))
 
     def run(chunk: slice) -> None:
-        out[chunk] = _gramians.modal_reduce(stack, stack, i[chunk], j[chunk], "sines2")
+        out[chunk] = gramians.modal_reduce(stack, stack, i[chunk], j[chunk], "sines2")
 
-    _parallel(run, len(i), jobs, min_chunk=_gramians.batch_size(stack.order, stack.order))
+    _parallel(run, len(i), jobs, min_chunk=gramians.batch_size(stack.order, stack.order))
     return np.arcsin(np.sqrt(out))
 
 

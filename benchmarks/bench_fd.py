@@ -1,6 +1,6 @@
 """Forward-dynamics benchmark: 10 s of synthesized walking with stance switching vs MuJoCo.
 
-Prints the real-time factor of ``gaitlab.synthesis.synthesize`` (RK4 with the default tracking,
+Prints the real-time factor of ``gaitlab.synthesis.walk.synthesize`` (RK4 with the default tracking,
 stance switching at every heel strike of the built-in gait) and, in the same run, the cost per
 simulated second of MuJoCo's ``mj_step`` with its RK4 integrator on the same 11-DOF chain
 (MJCF written from the same chain description), same step, driven by the same kind of PD law in
@@ -27,9 +27,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from _timing import best_of  # noqa: E402  (the scripts folder is on the path)
 
 import gaitlab  # noqa: E402
-from gaitlab.chain import stance_chain  # noqa: E402
-from gaitlab.reference import ReferenceGait  # noqa: E402
-from gaitlab.synthesis import DEFAULT_TRACKING, synthesize  # noqa: E402
+from gaitlab.body.chain import stance_chain  # noqa: E402
+from gaitlab.synthesis.reference import ReferenceGait  # noqa: E402
+from gaitlab.synthesis.walk import DEFAULT_TRACKING, synthesize  # noqa: E402
 
 
 def main() -> int:
@@ -61,7 +61,7 @@ def main() -> int:
             body, reference, steps=steps, step_s=args.step, engine=args.engine, switching=args.switching
         )
 
-    from gaitlab import fastloop
+    from gaitlab.synthesis import stepping_compiled as fastloop
 
     if args.engine == "compiled":
         t_build = time.perf_counter()

@@ -24,7 +24,7 @@ import pinocchio as pin
 from _timing import best_of  # the scripts folder is on the path
 
 import gaitlab
-from gaitlab.differentiate import derivatives
+from gaitlab.dynamics.differentiate import derivatives
 from gaitlab.joints import JOINTS
 from gaitlab.trajectory import from_trunk_pitch, to_trunk_pitch
 

@@ -8,13 +8,13 @@ walker keeps walking, and each marker gets a linear ramp of its stride-to-stride
 fixed in space and a walker 100 m down the file would never step on them again, so the file
 has no plates and no events, and the dynamics run in study mode with kinematic events.
 
-Then times, in one run, the pieces the command chains (``gaitlab.pipeline``,
-``gaitlab.measured``):
+Then times, in one run, the pieces the command chains (``gaitlab.dynamics.trial``,
+``gaitlab.dynamics.measured``):
 
   read          ``gaitlab.io.read_recording``
   align+gaps    marker-set detection, ``align``, ``fill_gaps``
   kinematics    ``sagittal_kinematics`` (joint centres, kinematic events, angles)
-  filtering     ``gaitlab.differentiate.derivatives`` on the arrays study mode differentiates
+  filtering     ``gaitlab.dynamics.differentiate.derivatives`` on the arrays study mode differentiates
                 (10 body angles, and per foot its 2-D point and pitch)
   dynamics      ``trial_inverse_dynamics(..., "study")`` minus the filtering share
   write         ``write_table_csv`` of the torques
@@ -41,11 +41,11 @@ from typing import Any
 import numpy as np
 
 import gaitlab
-from gaitlab import pipeline
+from gaitlab.dynamics import trial as pipeline
 from gaitlab.cli import main as cli_main
-from gaitlab.differentiate import derivatives
-from gaitlab.io.axes import align
-from gaitlab.io.gaps import fill_gaps
+from gaitlab.dynamics.differentiate import derivatives
+from gaitlab.kinematics.axes import align
+from gaitlab.kinematics.gaps import fill_gaps
 from gaitlab.io.read import read_recording
 from gaitlab.kinematics import cut_cycles, detect_marker_set, sagittal_kinematics
 

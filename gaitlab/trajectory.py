@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitlab._arrays import frozen_copy
+from gaitlab.arrays import frozen_copy
 from gaitlab.errors import ShapeError, TrajectoryError
 from gaitlab.joints import JOINTS, N_JOINTS, STANCES, joint_index
 

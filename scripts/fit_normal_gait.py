@@ -1,6 +1,6 @@
 """Fit gaitlab's built-in normal gait from real walking trials by gaitlab's own pipeline.
 
-Runs :func:`gaitlab.pipeline.load_trial` (read → align → fill gaps → sagittal kinematics and
+Runs :func:`gaitlab.dynamics.trial.load_trial` (read → align → fill gaps → sagittal kinematics and
 gait events) on each real normal trial of :data:`TRIALS`, cuts its right strides (right heel
 strike to right heel strike, :func:`gaitlab.kinematics.cut_cycles`), expresses each stride in
 trunk-pitch coordinates (:func:`gaitlab.trajectory.to_trunk_pitch`), time-normalises it to
@@ -34,7 +34,7 @@ import numpy as np
 
 from gaitlab.joints import JOINTS
 from gaitlab.kinematics import cut_cycles, time_normalise
-from gaitlab.pipeline import load_trial
+from gaitlab.dynamics.trial import load_trial
 from gaitlab.trajectory import to_trunk_pitch
 
 
@@ -247,7 +247,7 @@ def build(data_dir: Path, previous: dict[str, Any] | None = None) -> tuple[dict,
             " \u2014 not itself a measured trial"
         ),
         "method": (
-            "gaitlab.pipeline.load_trial (read, align, gap fill, sagittal kinematics, gait events from"
+            "gaitlab.dynamics.trial.load_trial (read, align, gap fill, sagittal kinematics, gait events from"
             " plates, file or markers) on each trial; right strides (right heel strike to right heel"
             " strike, cut_cycles) in trunk-pitch coordinates (to_trunk_pitch), time-normalised to"
             f" {N_POINTS} samples (time_normalise) and averaged with equal weight per stride; arms"

@@ -11,7 +11,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from gaitlab.urdf import default_urdf_paths, write_default_urdfs
+from gaitlab.body.urdf import default_urdf_paths, write_default_urdfs
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 

@@ -1,4 +1,4 @@
-"""MJCF written straight from a :class:`~gaitlab.chain.ChainSpec` (no URDF, no Pinocchio).
+"""MJCF written straight from a :class:`~gaitlab.body.chain.ChainSpec` (no URDF, no Pinocchio).
 
 Shared by the second-engine test and the forward-dynamics benchmark; MuJoCo itself is only
 imported by its users.
@@ -10,8 +10,8 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from gaitlab.chain import ChainSpec
-from gaitlab.model import GRAVITY_MPS2
+from gaitlab.body.chain import ChainSpec
+from gaitlab.body.model import GRAVITY_MPS2
 
 
 def _vec(values: tuple[float, ...] | np.ndarray) -> str:

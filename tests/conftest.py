@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import gaitlab
-from gaitlab.reference import ReferenceGait
+from gaitlab.synthesis.reference import ReferenceGait
 
 #: Named small bodies reused across tests.
 BODIES = {

@@ -1,4 +1,4 @@
-"""ARMA identification (gaitlab.arma): the SVD subspace method, order choice, stability, innovation form."""
+"""ARMA identification (gaitlab.distances.arma): the SVD subspace method, order choice, stability, innovation form."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitlab.arma import ARMAError, LinearDynamicalSystem, NotFittedError
+from gaitlab.distances.arma import ARMAError, LinearDynamicalSystem, NotFittedError
 from gaitlab.distances import SequenceError
 from gaitlab.errors import GaitlabError, ShapeError
 

@@ -1,4 +1,4 @@
-"""Lab axes → world axes (gaitlab.io.axes) and gap filling (gaitlab.io.gaps)."""
+"""Lab axes → world axes (gaitlab.kinematics.axes) and gap filling (gaitlab.kinematics.gaps)."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from gaitlab.errors import GaitlabError, GapError, MarkerNotFound, ShapeError
-from gaitlab.io.axes import AxesError, align, sagittal
-from gaitlab.io.gaps import Gap, GapReport, TrimError, fill_gaps
-from gaitlab.recording import Event, ForcePlate, Recording
+from gaitlab.kinematics.axes import AxesError, align, sagittal
+from gaitlab.kinematics.gaps import Gap, GapReport, TrimError, fill_gaps
+from gaitlab.io.recording import Event, ForcePlate, Recording
 
 # -- a synthetic walker in world axes (x forward, z up, y left) ---------------------------------
 

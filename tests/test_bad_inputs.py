@@ -23,7 +23,7 @@ from gaitlab.batch import TrialParameters, compute_trial, discover_trials, run_b
 from gaitlab.errors import AnthropometryError, FormatError, GapError, MarkerNotFound, UnitsError
 from gaitlab.io import write_table_csv
 from gaitlab.kinematics import EventError
-from gaitlab.normal_gait import normal_gait
+from gaitlab.synthesis.normal_gait import normal_gait
 from tests._bad_files import corrupted_copy, drop_trc_column, inverted_copy, set_trc_units, truncated_copy
 
 WALK_TRC = "bmc/walk1.trc"

@@ -15,14 +15,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitlab import batch_matrix
+from gaitlab.batch import matrix as batch_matrix
 from gaitlab.batch import BatchError, TrialParameters, TrialTimeout, _Progress, discover_trials, run_batch
-from gaitlab.batch_matrix import MatrixError, blockwise_matrix
+from gaitlab.batch.matrix import MatrixError, blockwise_matrix
 from gaitlab.distances import cdist_dtw, cdist_subspace
 from gaitlab.io import read_angles_csv, read_table_csv, write_table_csv
 from gaitlab.kinematics import cut_cycles
-from gaitlab.normal_gait import normal_gait
-from gaitlab.pipeline import load_trial, subject_body, trial_inverse_dynamics
+from gaitlab.synthesis.normal_gait import normal_gait
+from gaitlab.dynamics.trial import load_trial, subject_body, trial_inverse_dynamics
 from tests._bad_files import flipped_copy
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -341,21 +341,21 @@ def test_trial_parameters_fingerprint_changes_with_parameters():
 # --- blockwise distance matrices ------------------------------------------------------------------------
 
 
-def _sequences(n: int, seed: int = 0) -> list[np.ndarray]:
+def sequences(n: int, seed: int = 0) -> list[np.ndarray]:
     rng = np.random.default_rng(seed)
     return [rng.standard_normal((30 + int(rng.integers(0, 10)), 3)).cumsum(axis=0) for _ in range(n)]
 
 
 @pytest.mark.parametrize("block", [1, 3, 7, 50])
 def test_blockwise_dtw_equals_the_full_matrix(tmp_path, block):
-    seqs = _sequences(11)
+    seqs = sequences(11)
     path = blockwise_matrix(seqs, tmp_path / "d.npy", method="dtw", block_size=block, radius=4.0)
     np.testing.assert_allclose(np.load(path), cdist_dtw(seqs, radius=4.0), rtol=1e-12, atol=0)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.json", "d.npy"]
 
 
 def test_blockwise_subspace_equals_the_full_matrix(tmp_path):
-    seqs = _sequences(9, seed=1)
+    seqs = sequences(9, seed=1)
     path = blockwise_matrix(seqs, tmp_path / "g.npy", method="gap", block_size=4, order=2)
     np.testing.assert_allclose(
         np.load(path), cdist_subspace(seqs, metric="gap", order=2), rtol=1e-10, atol=1e-12
@@ -363,7 +363,7 @@ def test_blockwise_subspace_equals_the_full_matrix(tmp_path):
 
 
 def test_blockwise_matrix_resumes_block_by_block(tmp_path, monkeypatch):
-    seqs, calls = _sequences(10, seed=2), []
+    seqs, calls = sequences(10, seed=2), []
     real_block = batch_matrix._block
 
     def dies_after_three(*args, **kwargs):
@@ -406,7 +406,7 @@ def test_batch_builds_cycle_matrices(tmp_path):
 
 
 def test_blockwise_matrix_checks_its_arguments(tmp_path):
-    seqs = _sequences(3)
+    seqs = sequences(3)
     with pytest.raises(MatrixError, match=r"method must be one of dtw, gap, frobenius, martin, got 'l2'"):
         blockwise_matrix(seqs, tmp_path / "d.npy", method="l2")
     with pytest.raises(MatrixError, match=r"unknown options \['window'\] for method 'dtw'"):

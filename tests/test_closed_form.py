@@ -31,8 +31,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from gaitlab.chain import ChainSpec, JointSpec, LinkSpec
-from gaitlab.model import GRAVITY_MPS2, load_chain
+from gaitlab.body.chain import ChainSpec, JointSpec, LinkSpec
+from gaitlab.body.model import GRAVITY_MPS2, load_chain
 
 # Link 1 hangs straight down; link 2 points down and forward at q = 0 (a bent zero pose, so
 # the sign of the rotation matters). Directions are unit vectors with short decimal entries.

@@ -7,7 +7,7 @@ import pytest
 from scipy import signal
 
 import gaitlab
-from gaitlab.differentiate import Smoothing, central_differences, derivatives
+from gaitlab.dynamics.differentiate import Smoothing, central_differences, derivatives
 from gaitlab.errors import TrajectoryError
 
 

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from gaitlab.arma import LinearDynamicalSystem
+from gaitlab.distances.arma import LinearDynamicalSystem
 from gaitlab.distances import (
     DTWError,
     SequenceError,
     SubspaceBasis,
     SubspaceError,
-    _dtw_backend,
+    dtw_backend,
     as_sequence,
     as_sequence_set,
     band_mask,
@@ -285,9 +285,9 @@ def test_dtw_matches_plain_dynamic_programming(
     n: int, m: int, band: str | None, backend: str, monkeypatch
 ) -> None:
     if backend == "numpy":
-        monkeypatch.setattr(_dtw_backend, "c_library", lambda: None)
-    elif _dtw_backend.c_library() is None:
-        pytest.skip(f"compiled DTW core unavailable: {_dtw_backend.backend_name()}")
+        monkeypatch.setattr(dtw_backend, "c_library", lambda: None)
+    elif dtw_backend.c_library() is None:
+        pytest.skip(f"compiled DTW core unavailable: {dtw_backend.backend_name()}")
     rng = np.random.default_rng(n * 100 + m)
     x, y = rng.standard_normal((n, 3)), rng.standard_normal((m, 3))
     for radius, slope, local in ((2.0, 1.5, "sqeuclidean"), (5.0, 3.0, "euclidean")):
@@ -410,7 +410,7 @@ def test_cdist_dtw_numpy_backend_agrees(monkeypatch) -> None:
     rng = np.random.default_rng(94)
     seqs = [rng.standard_normal((int(rng.integers(8, 15)), 2)) for _ in range(4)]
     compiled = cdist_dtw(seqs, band="itakura")
-    monkeypatch.setattr(_dtw_backend, "c_library", lambda: None)
+    monkeypatch.setattr(dtw_backend, "c_library", lambda: None)
     assert np.allclose(cdist_dtw(seqs, band="itakura"), compiled, rtol=0, atol=1e-12)
 
 

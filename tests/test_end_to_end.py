@@ -1,7 +1,7 @@
 """Every real trial from file to plotted torques: load → events → cycles → angles → torques → PNG.
 
 One row per trial of the shared data (``GAITLAB_DATA``; skipped without it), through
-:mod:`gaitlab.pipeline` and through the ``gaitlab id`` command. The physics is checked loosely
+:mod:`gaitlab.dynamics.trial` and through the ``gaitlab id`` command. The physics is checked loosely
 against normal walking: peak knee flexion in swing and the ankle plantarflexor peak in
 force-plate mode (per kg). ``Eb015pr.c3d`` is a very slow (0.24 m/s), asymmetric walker whose
 left knee flexes only about 30° in swing; its rows say so. The figures are in
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitlab import pipeline
+from gaitlab.dynamics import trial as pipeline
 from gaitlab.cli import main
 from gaitlab.kinematics import cut_cycles
 from gaitlab.plots import plot_series
@@ -170,7 +170,7 @@ def test_score_needs_frames_seen_by_both_clusters() -> None:
 
 def _one_sided_walker(n_strides: float = 1.4, rate: float = 100.0):
     """A planar right leg with periodic pitches, 1 s strides, markers at the joints [m]."""
-    from gaitlab.recording import Recording
+    from gaitlab.io.recording import Recording
 
     t = np.arange(int(n_strides * rate) + 1) / rate
     w = 2 * np.pi * t
@@ -192,7 +192,7 @@ def _one_sided_walker(n_strides: float = 1.4, rate: float = 100.0):
 def test_one_sided_left_is_the_right_half_a_stride_later() -> None:
     from gaitlab.joints import joint_index
     from gaitlab.kinematics import MARKER_SETS, sagittal_kinematics
-    from gaitlab.recording import Event
+    from gaitlab.io.recording import Event
 
     rec = _one_sided_walker()
     strikes = [Event("heel_strike", "right", x, "file") for x in (0.2, 1.2)]
@@ -216,7 +216,7 @@ def test_one_sided_left_is_the_right_half_a_stride_later() -> None:
 
 def test_one_sided_data_need_two_heel_strikes() -> None:
     from gaitlab.kinematics import MARKER_SETS, EventError, sagittal_kinematics
-    from gaitlab.recording import Event
+    from gaitlab.io.recording import Event
 
     rec = _one_sided_walker()
     with pytest.raises(EventError, match="walker.txt: one-sided data need two right heel strikes .* found 1"):

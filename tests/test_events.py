@@ -19,7 +19,7 @@ from gaitlab.kinematics import (
     stance_from_events,
     time_normalise,
 )
-from gaitlab.recording import Event, ForcePlate, Recording
+from gaitlab.io.recording import Event, ForcePlate, Recording
 
 STRIDE_S = 1.1
 HS = {"right": 0.30, "left": 0.85}  # first heel strikes [s]
@@ -196,9 +196,9 @@ TRIALS = {
 def _load(data_dir: Path, trial: str, forces: str | None) -> Recording:
     try:
         read = importlib.import_module("gaitlab.io.read")
-        axes = importlib.import_module("gaitlab.io.axes")
+        axes = importlib.import_module("gaitlab.kinematics.axes")
     except ImportError as exc:
-        pytest.skip(f"file readers not available yet ({exc}); needs gaitlab.io.read and gaitlab.io.axes")
+        pytest.skip(f"file readers not available yet ({exc}); needs gaitlab.io.read and gaitlab.kinematics.axes")
     if trial.endswith(".txt") and not hasattr(
         importlib.import_module("gaitlab.io.video"), "read_winter_table"
     ):

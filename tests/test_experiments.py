@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gaitlab.cli import main
-from gaitlab.experiments import METHODS, SIGNALS, run_study
+from gaitlab.study.run import METHODS, SIGNALS, run_study
 
 
 @pytest.fixture(scope="module")

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 import gaitlab
-from gaitlab import fastloop
-from gaitlab.forward import SimulationDiverged
-from gaitlab.stepping import HIP_HEIGHT_FRACTION
-from gaitlab.stepping import integrate_phase as python_phase
-from gaitlab.synthesis import NORMAL, _schedule
-from gaitlab.tracking import DEFAULT_TRACKING, Tracking
+from gaitlab.synthesis import stepping_compiled as fastloop
+from gaitlab.dynamics.forward import SimulationDiverged
+from gaitlab.synthesis.stepping import HIP_HEIGHT_FRACTION
+from gaitlab.synthesis.stepping import integrate_phase as python_phase
+from gaitlab.synthesis.walk import NORMAL, _schedule
+from gaitlab.synthesis.tracking import DEFAULT_TRACKING, Tracking
 from gaitlab.trajectory import from_trunk_pitch
 
 pytestmark = pytest.mark.skipif(
@@ -118,7 +118,7 @@ def test_aba_timing_baseline(model, reference) -> None:
 
 @pytest.mark.parametrize("stance", ["right", "left"])
 def test_compiled_loop_stops_at_the_same_heel_strike(body, model, reference, stance: str) -> None:
-    from gaitlab.synthesis import _heel_strike, _sole_height
+    from gaitlab.synthesis.walk import _heel_strike, _sole_height
 
     args = list(_phase_args(body, model, reference, stance, DEFAULT_TRACKING))
     n = (args[3].size - 1) // 2

@@ -14,8 +14,8 @@ import gaitlab
 from gaitlab import figures
 from gaitlab.errors import ShapeError, TrajectoryError
 from gaitlab.loads import Backpack
-from gaitlab.reference import ReferenceGait
-from gaitlab.synthesis import Synthesis, synthesize
+from gaitlab.synthesis.reference import ReferenceGait
+from gaitlab.synthesis.walk import Synthesis, synthesize
 
 
 @pytest.fixture(scope="module")

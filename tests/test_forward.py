@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import gaitlab
-from gaitlab.forward import SimulationDiverged, accelerations, integrate, mechanical_energy
+from gaitlab.dynamics.forward import SimulationDiverged, accelerations, integrate, mechanical_energy
 from tests.conftest import random_states
 
 

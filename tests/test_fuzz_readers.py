@@ -32,7 +32,7 @@ from gaitlab.io import (
     read_video_csv,
     write_table_csv,
 )
-from gaitlab.normal_gait import normal_gait
+from gaitlab.synthesis.normal_gait import normal_gait
 from tests._bad_files import walker_points, write_trc
 
 #: Longest a reader may take on one example [s]; far above the milliseconds a small file takes.

@@ -25,7 +25,7 @@ from gaitlab.kinematics import (
     rigid_fit,
     sagittal_kinematics,
 )
-from gaitlab.recording import Recording
+from gaitlab.io.recording import Recording
 from gaitlab.trajectory import Trajectory
 
 # -- a stick figure from known angles ---------------------------------------------------------
@@ -315,9 +315,9 @@ def test_joint_names_cover_public_order() -> None:
 def _readers():
     try:
         read = importlib.import_module("gaitlab.io.read")
-        axes = importlib.import_module("gaitlab.io.axes")
+        axes = importlib.import_module("gaitlab.kinematics.axes")
     except ImportError as exc:
-        pytest.skip(f"file readers not available yet ({exc}); needs gaitlab.io.read and gaitlab.io.axes")
+        pytest.skip(f"file readers not available yet ({exc}); needs gaitlab.io.read and gaitlab.kinematics.axes")
     return read.read_recording, axes.align
 
 

@@ -14,9 +14,9 @@ import pinocchio as pin
 import pytest
 
 import gaitlab
-from gaitlab.measured import inverse_dynamics_grf, inverse_dynamics_study
-from gaitlab.model import StanceModel
-from gaitlab.recording import ForcePlate
+from gaitlab.dynamics.measured import inverse_dynamics_grf, inverse_dynamics_study
+from gaitlab.body.model import StanceModel
+from gaitlab.io.recording import ForcePlate
 from gaitlab.trajectory import to_trunk_pitch
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import gaitlab
-from gaitlab.normal_gait import load_normal_gait
+from gaitlab.synthesis.normal_gait import load_normal_gait
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -82,7 +82,7 @@ def test_fit_script_reproduces_the_packaged_coefficients(data_dir: Path) -> None
 
 def test_evaluate_many_equals_evaluate_for_every_order() -> None:
     from gaitlab.joints import BODY_JOINTS
-    from gaitlab.normal_gait import load_normal_gait
+    from gaitlab.synthesis.normal_gait import load_normal_gait
 
     gait = load_normal_gait()
     phase = np.linspace(0.0, 1.0, 57)

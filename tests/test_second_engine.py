@@ -1,6 +1,6 @@
 """A second engine: the body's chains rebuilt in MuJoCo agree with gaitlab's Pinocchio models.
 
-The MJCF is written here straight from the :class:`~gaitlab.chain.ChainSpec` (no URDF, no
+The MJCF is written here straight from the :class:`~gaitlab.body.chain.ChainSpec` (no URDF, no
 Pinocchio), so the comparison checks the whole chain → URDF → Pinocchio path and the public
 ↔ model reordering: MuJoCo's ``mj_inverse`` torques and ``mj_fullM`` mass matrix, mapped by
 joint name, must equal :func:`gaitlab.rnea_frames` and :func:`gaitlab.dynamics_terms`.
@@ -15,7 +15,7 @@ import pinocchio as pin
 import pytest
 
 import gaitlab
-from gaitlab.chain import ChainSpec, stance_chain
+from gaitlab.body.chain import ChainSpec, stance_chain
 from gaitlab.joints import JOINTS
 from tests._mjcf import chain_to_mjcf
 from tests.conftest import make_body

@@ -9,7 +9,7 @@ import pytest
 
 import gaitlab
 from gaitlab.errors import AnthropometryError
-from gaitlab.segments import TABLES, SegmentRow, combine_rows
+from gaitlab.body.segments import TABLES, SegmentRow, combine_rows
 from tests.conftest import make_body
 
 

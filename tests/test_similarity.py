@@ -1,4 +1,4 @@
-"""Class separation of distance matrices (gaitlab.similarity) on toy matrices with known answers."""
+"""Class separation of distance matrices (gaitlab.study.scores) on toy matrices with known answers."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gaitlab.errors import ShapeError
-from gaitlab.similarity import (
+from gaitlab.study.scores import (
     SimilarityError,
     leave_one_group_out_accuracy,
     loo_1nn_accuracy,

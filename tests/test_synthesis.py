@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 import gaitlab
-from gaitlab.forward import SimulationDiverged
+from gaitlab.dynamics.forward import SimulationDiverged
 from gaitlab.loads import AntalgicLimp, Backpack, Normal, StiffKnee, ThighLoad
-from gaitlab.reference import ReferenceGait
-from gaitlab.synthesis import Synthesis, Tracking, synthesize
-from gaitlab.walker import switch_stance, world_link_positions
+from gaitlab.synthesis.reference import ReferenceGait
+from gaitlab.synthesis.walk import Synthesis, Tracking, synthesize
+from gaitlab.synthesis.stance_switch import switch_stance, world_link_positions
 
 
 def _rms_deg(s: Synthesis, reference: ReferenceGait) -> float:
@@ -154,7 +154,7 @@ def test_unknown_switching_is_an_error(body: gaitlab.Body, reference: ReferenceG
 
 
 def test_compiled_engine_walks_the_same(body: gaitlab.Body, reference: ReferenceGait) -> None:
-    from gaitlab import fastloop
+    from gaitlab.synthesis import stepping_compiled as fastloop
 
     if not fastloop.available():
         pytest.skip(f"compiled stepping loop unavailable: {fastloop.build_error()}")
@@ -178,7 +178,7 @@ class _Elapsing(Normal):
 def test_repeated_phases_prepared_once_walk_the_same(
     body: gaitlab.Body, reference: ReferenceGait, switching: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import gaitlab.synthesis as synthesis
+    import gaitlab.synthesis.walk as synthesis
 
     calls = []
     original = synthesis._phase_inputs
@@ -196,7 +196,7 @@ def test_repeated_phases_prepared_once_walk_the_same(
 
 
 def test_phase_of_wraps_a_hair_below_a_period_to_zero() -> None:
-    from gaitlab.synthesis import _phase_of
+    from gaitlab.synthesis.walk import _phase_of
 
     assert _phase_of(3 * 1.085 - 1e-13, 1.085) == 0.0
     assert _phase_of(2 * 1.085 + 0.5, 1.085) == pytest.approx(0.5, abs=1e-9)
@@ -205,7 +205,7 @@ def test_phase_of_wraps_a_hair_below_a_period_to_zero() -> None:
 def test_auto_engine_never_waits_for_a_build(
     body: gaitlab.Body, reference: ReferenceGait, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from gaitlab import fastloop
+    from gaitlab.synthesis import stepping_compiled as fastloop
 
     monkeypatch.setattr(fastloop, "built", lambda: False)
     monkeypatch.setattr(fastloop, "available", lambda: pytest.fail("auto must not build"))

@@ -12,7 +12,7 @@ import pytest
 import yourdfpy
 
 import gaitlab
-from gaitlab.urdf import DEFAULT_BODY, default_urdf_paths, write_default_urdfs
+from gaitlab.body.urdf import DEFAULT_BODY, default_urdf_paths, write_default_urdfs
 from tests.conftest import random_states
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitlab.pipeline import Trial, load_trial, subject_body, trial_inverse_dynamics
+from gaitlab.dynamics.trial import Trial, load_trial, subject_body, trial_inverse_dynamics
 
 
 @pytest.fixture(scope="module")

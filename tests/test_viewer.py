@@ -22,12 +22,12 @@ import pytest
 
 import gaitlab
 from gaitlab import viewer
-from gaitlab.chain import stance_chain
+from gaitlab.body.chain import stance_chain
 from gaitlab.errors import ShapeError, TrajectoryError
 from gaitlab.loads import Backpack, ThighLoad
-from gaitlab.reference import ReferenceGait
-from gaitlab.synthesis import Synthesis, synthesize
-from gaitlab.walker import world_link_positions
+from gaitlab.synthesis.reference import ReferenceGait
+from gaitlab.synthesis.walk import Synthesis, synthesize
+from gaitlab.synthesis.stance_switch import world_link_positions
 
 pytest.importorskip("meshcat", reason="the viewer needs meshcat (pip install meshcat)")
 umsgpack = pytest.importorskip("umsgpack", reason="meshcat's msgpack codec is missing")

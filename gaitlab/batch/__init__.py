@@ -1,12 +1,12 @@
 """A folder of trials to angles, cycles and torques, resumably, locally or on Dask (pipeline → **batch**).
 
 :func:`run_batch` finds the trials under a data folder (:func:`discover_trials`), runs each
-through :mod:`gaitlab.pipeline` (markers → angles → cycles → torques) in worker processes or on
+through :mod:`gaitlab.dynamics.trial` (markers → angles → cycles → torques) in worker processes or on
 a Dask cluster, and writes per trial ``<out>/<trial>/angles.csv``, ``torques.csv`` and
 ``cycles.json``, then ``done.json`` last. The run also writes ``manifest.json`` (inputs with
 checksums, versions, parameters, times) and ``summary.csv`` (one row per trial: ok, failed or
 skipped, and the error). Distance matrices of the gait cycles are optional
-(:mod:`gaitlab.batch_matrix`). Layout, resumption and limits: ``docs/batch.md``.
+(:mod:`gaitlab.batch.matrix`). Layout, resumption and limits: ``docs/batch.md``.
 
 Only the calling process writes into ``out_dir``: workers return the bytes of their files, and
 every file goes to a temporary name first and then :func:`os.replace` onto its own. A rerun
@@ -24,7 +24,7 @@ The modules, in the order the data flows through them:
 * :mod:`~gaitlab.batch.discovery`: the files of each trial (:func:`discover_trials`).
 * :mod:`~gaitlab.batch.trial`: one trial to its files' bytes (:func:`compute_trial`,
   :func:`process_trial`, :class:`TrialParameters`), what a worker runs.
-* :mod:`~gaitlab.batch.workers` and :mod:`~gaitlab.batch._dask`: the executors, a local process
+* :mod:`~gaitlab.batch.workers` and :mod:`~gaitlab.batch.cluster`: the executors, a local process
   pool with crash isolation and time limits, or a Dask cluster.
 * :mod:`~gaitlab.batch.outputs`: a trial's folder, atomic writes and ``done.json``.
 * :mod:`~gaitlab.batch.records`: ``summary.csv`` (:class:`TrialResult`, :class:`BatchSummary`)

@@ -3,7 +3,7 @@
 A trial's own gaitlab error (an unreadable file, a missing body mass) becomes a failed row of
 ``summary.csv`` and is never raised by :func:`~gaitlab.batch.run_batch`. These name what is the
 batch's own doing: a run that cannot start, and a worker that died or overran its time limit
-(the error names of such rows, from :mod:`~gaitlab.batch.workers` and :mod:`~gaitlab.batch._dask`).
+(the error names of such rows, from :mod:`~gaitlab.batch.workers` and :mod:`~gaitlab.batch.cluster`).
 """
 
 from __future__ import annotations

@@ -2,9 +2,9 @@
 
 It checks the parameters before any work, finds the trials (:mod:`~gaitlab.batch.discovery`),
 skips those whose ``done.json`` matches (:mod:`~gaitlab.batch.outputs`), hands the rest to an
-executor (this process, :mod:`~gaitlab.batch.workers` or :mod:`~gaitlab.batch._dask`), commits
+executor (this process, :mod:`~gaitlab.batch.workers` or :mod:`~gaitlab.batch.cluster`), commits
 each outcome as it arrives, then writes ``summary.csv`` and ``manifest.json``
-(:mod:`~gaitlab.batch.records`) and any distance matrices (:mod:`gaitlab.batch_matrix`).
+(:mod:`~gaitlab.batch.records`) and any distance matrices (:mod:`gaitlab.batch.matrix`).
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Literal
 
-from gaitlab import batch_matrix
-from gaitlab.batch._dask import _connect, _distributed, _run_dask
+from gaitlab.batch import matrix as batch_matrix
+from gaitlab.batch.cluster import _connect, _distributed, _run_dask
 from gaitlab.batch._errors import BatchError
 from gaitlab.batch.discovery import _EXTENSIONS, discover_trials, file_sha256
 from gaitlab.batch.outputs import _commit, _done_record, _write_json
@@ -25,7 +25,7 @@ from gaitlab.batch.progress import _Progress
 from gaitlab.batch.records import BatchSummary, TrialResult, _manifest, _write_summary
 from gaitlab.batch.trial import TrialOutcome, TrialParameters, _facts, _Job, process_trial
 from gaitlab.batch.workers import _run_local
-from gaitlab.body import build_body
+from gaitlab.body.anthropometry import build_body
 from gaitlab.errors import AnthropometryError
 
 
@@ -98,7 +98,7 @@ def run_batch(
         extensions: trial file extensions.
         matrices: distance matrices of the gait cycles, as ``"signal:method"``: signal
             ``angles`` or ``torques``, method ``dtw``, ``gap``, ``frobenius`` or ``martin``
-            (:func:`gaitlab.batch_matrix.cycle_matrix`), written to ``<out_dir>/matrices/``.
+            (:func:`gaitlab.batch.matrix.cycle_matrix`), written to ``<out_dir>/matrices/``.
         matrix_block: sequences per block of a matrix.
 
     Returns:

@@ -1,10 +1,10 @@
 """One trial to the bytes of its output files, as a worker runs it (discovery → **trial** → executors).
 
 :func:`compute_trial` runs one :class:`~gaitlab.batch.discovery.TrialInputs` through
-:mod:`gaitlab.pipeline` (markers → angles → cycles → torques) with the run's
+:mod:`gaitlab.dynamics.trial` (markers → angles → cycles → torques) with the run's
 :class:`TrialParameters` and returns the bytes of ``angles.csv``, ``torques.csv`` and
 ``cycles.json``. :func:`process_trial` turns that into a :class:`TrialOutcome` that never raises:
-it is what local workers (:mod:`~gaitlab.batch.workers`) and Dask tasks (:mod:`~gaitlab.batch._dask`)
+it is what local workers (:mod:`~gaitlab.batch.workers`) and Dask tasks (:mod:`~gaitlab.batch.cluster`)
 run, sent to them by reference, so it stays a module-level function here. Nothing here writes
 into the output folder; the calling process does (:mod:`~gaitlab.batch.outputs`).
 """
@@ -25,14 +25,14 @@ import numpy as np
 
 import gaitlab
 from gaitlab.batch.discovery import _SUBJECT, TrialInputs
-from gaitlab.body import Body, build_body
-from gaitlab.dynamics import inverse_dynamics
+from gaitlab.body.anthropometry import Body, build_body
+from gaitlab.dynamics.inverse import inverse_dynamics
 from gaitlab.errors import AnthropometryError, FormatError, GaitlabError
 from gaitlab.io import read_angles_csv, write_table_csv
 from gaitlab.kinematics import cut_cycles
-from gaitlab.model import GaitModel
-from gaitlab.pipeline import MEASURED_SMOOTHING, Trial, load_trial, subject_body, trial_inverse_dynamics
-from gaitlab.recording import Event
+from gaitlab.body.model import GaitModel
+from gaitlab.dynamics.trial import MEASURED_SMOOTHING, Trial, load_trial, subject_body, trial_inverse_dynamics
+from gaitlab.io.recording import Event
 
 _LAYOUT = 1  # version of the output layout, part of every trial's fingerprint
 
@@ -47,7 +47,7 @@ class TrialParameters:
         mass_kg, height_m: used where neither ``subject.json`` nor the file gives them [kg, m];
             without any height, a marker trial's stature comes from its leg length.
         table: segment table.
-        max_gap, trim: marker gap filling (:func:`gaitlab.pipeline.load_trial`).
+        max_gap, trim: marker gap filling (:func:`gaitlab.dynamics.trial.load_trial`).
         reader_kwargs: passed to the reader (e.g. ``fps``, ``metres_per_pixel`` for video CSVs).
     """
 

@@ -9,7 +9,7 @@ of its family:
 * :mod:`~gaitlab.cli.synth`: ``synth`` (a walk under a load or a limp) and ``play`` (watch it).
 * :mod:`~gaitlab.cli.study`: ``reproduce`` (the study end to end) and ``compare`` (a distance matrix).
 * :mod:`~gaitlab.cli.data`: ``batch`` (a folder of trials) and ``data`` (the public datasets).
-* :mod:`~gaitlab.cli._common`: the argument groups and outputs several subcommands share.
+* :mod:`~gaitlab.cli.common`: the argument groups and outputs several subcommands share.
 
 Heavy or optional parts (the pipeline, plots, the viewer, Dask) are imported inside the handlers,
 so ``gaitlab --help`` stays fast and works without the extras.

@@ -13,7 +13,7 @@ import argparse
 from pathlib import Path
 
 from gaitlab import GaitlabError
-from gaitlab.cli._common import TABLES
+from gaitlab.cli.common import TABLES
 
 
 def add_batch(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

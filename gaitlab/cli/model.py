@@ -2,7 +2,7 @@
 chain on the built-in normal gait, offline (top layer: calls the public API only).
 
 ``model`` writes the sagittal chain of a body (segments → urdf). ``demo`` builds the model,
-runs inverse dynamics of :func:`gaitlab.normal_gait` and writes its angles and torques as CSV
+runs inverse dynamics of :func:`gaitlab.synthesis.normal_gait` and writes its angles and torques as CSV
 tables and figures: the shortest way to see gaitlab work without a download.
 """
 
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 import gaitlab
-from gaitlab.cli._common import TABLES, add_body_args, body_from, torque_summary, write_torques
+from gaitlab.cli.common import TABLES, add_body_args, body_from, torque_summary, write_torques
 
 
 def add_model(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -1,11 +1,11 @@
 """``gaitlab reproduce`` and ``gaitlab compare``: the study's discrimination experiment end to
 end, and the distance matrix of a few sequences (top layer: calls the public API only).
 
-``reproduce`` runs :func:`gaitlab.experiments.run_study` (angles, dynamics, synthesis, distance
+``reproduce`` runs :func:`gaitlab.study.run.run_study` (angles, dynamics, synthesis, distance
 matrices, report) on the real recordings when a data folder holds them, else offline on the
 built-in normal gait, and prints its table of 1-NN scores. ``compare`` reads angle or torque
 CSV tables and writes the matrix of their distances
-(:func:`gaitlab.experiments.distance_matrix`).
+(:func:`gaitlab.study.run.distance_matrix`).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def add_reproduce(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> N
 
 def cmd_reproduce(a: argparse.Namespace) -> int:
     from gaitlab import datasets
-    from gaitlab.experiments import run_study
+    from gaitlab.study.run import run_study
 
     data = None
     if not a.offline:
@@ -78,7 +78,7 @@ def add_compare(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
 
 
 def cmd_compare(a: argparse.Namespace) -> int:
-    from gaitlab.experiments import distance_matrix
+    from gaitlab.study.run import distance_matrix
     from gaitlab.io.tables import read_table_csv, write_matrix_csv
 
     sequences, names = [], []

@@ -2,8 +2,8 @@
 walk (top layer: calls the public API only).
 
 ``synth`` turns a reference walk (the built-in normal gait, or the inverse dynamics of an angles
-CSV) into a :class:`~gaitlab.reference.ReferenceGait`, simulates it under the chosen condition
-(:mod:`gaitlab.loads`) with :func:`~gaitlab.synthesis.synthesize`, and writes the angles and
+CSV) into a :class:`~gaitlab.synthesis.reference.ReferenceGait`, simulates it under the chosen condition
+(:mod:`gaitlab.loads`) with :func:`~gaitlab.synthesis.walk.synthesize`, and writes the angles and
 torques as CSV tables whose comments hold the spec. ``play`` animates an angles CSV, measured or
 synthesized, in :mod:`gaitlab.viewer` (meshcat), or exports it as one self-contained HTML file.
 """
@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 import gaitlab
-from gaitlab.cli._common import add_body_args, add_output_args, add_smoothing_args, body_from, smoothing_from
+from gaitlab.cli.common import add_body_args, add_output_args, add_smoothing_args, body_from, smoothing_from
 
 if TYPE_CHECKING:
     from gaitlab.loads import Condition
@@ -104,9 +104,9 @@ def _condition(a: argparse.Namespace) -> Condition:
 
 
 def cmd_synth(a: argparse.Namespace) -> int:
-    from gaitlab.reference import ReferenceGait
-    from gaitlab.synthesis import synthesize
-    from gaitlab.tracking import Tracking
+    from gaitlab.synthesis.reference import ReferenceGait
+    from gaitlab.synthesis.walk import synthesize
+    from gaitlab.synthesis.tracking import Tracking
 
     t0 = time.perf_counter()
     body = body_from(a)

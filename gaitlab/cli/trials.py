@@ -1,7 +1,7 @@
 """``gaitlab angles`` and ``gaitlab id``: one recorded trial to joint angles or joint torques
 (top layer: calls the public API only).
 
-``angles`` runs a marker file through :mod:`gaitlab.pipeline` (markers → angles, with gait
+``angles`` runs a marker file through :mod:`gaitlab.dynamics.trial` (markers → angles, with gait
 events). ``id`` takes either an angles CSV (inverse dynamics of the body given on the command
 line) or a marker file (the pipeline's trial, body and mode: force plates when the trial has
 them, else the study's plate-free mode).
@@ -16,7 +16,7 @@ from typing import Literal
 import numpy as np
 
 import gaitlab
-from gaitlab.cli._common import (
+from gaitlab.cli.common import (
     add_body_args,
     add_output_args,
     add_smoothing_args,
@@ -37,7 +37,7 @@ def add_angles(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 
 def cmd_angles(a: argparse.Namespace) -> int:
-    from gaitlab import pipeline
+    from gaitlab.dynamics import trial as pipeline
 
     trial = pipeline.load_trial(a.file, forces=a.grf, static=a.static, max_gap=a.max_gap, trim=a.trim)
     kin = trial.kinematics
@@ -102,7 +102,7 @@ def cmd_id(a: argparse.Namespace) -> int:
         print(torque_summary(dynamics, body.mass_kg))
         print(f"wrote {a.output}" + (f" and {a.plot}" if a.plot else ""))
         return 0
-    from gaitlab import pipeline
+    from gaitlab.dynamics import trial as pipeline
 
     trial = pipeline.load_trial(a.angles, forces=a.grf, static=a.static, max_gap=a.max_gap, trim=a.trim)
     mass = a.mass if a.mass_given else None

@@ -25,8 +25,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from gaitlab.distances import _dtw_backend, _gramians
-from gaitlab.distances._sequences import as_sequence, as_sequence_set
+from gaitlab.distances import dtw_backend, gramians
+from gaitlab.distances.sequences import as_sequence, as_sequence_set
 from gaitlab.distances.dtw import Band, band_rows, no_path_error, options
 from gaitlab.distances.subspace import (
     Metric,
@@ -113,11 +113,11 @@ def cdist_dtw(
     lengths = np.array([len(s) for s in seqs], dtype=np.int64)
     band_at, band_lo, band_hi = _pack_bands(lengths[i], lengths[second], opts)
     values = np.empty(len(i))
-    lib = _dtw_backend.c_library()
+    lib = dtw_backend.c_library()
     if lib is None:
         for p in range(len(i)):
             lo, hi = band_rows(int(lengths[i[p]]), int(lengths[second[p]]), opts)
-            total, length, _ = _dtw_backend.numpy_dtw(
+            total, length, _ = dtw_backend.numpy_dtw(
                 seqs[i[p]], seqs[second[p]], lo, hi, opts.euclidean, False
             )
             values[p] = total / length if np.isfinite(total) else np.inf
@@ -168,11 +168,11 @@ def fit_bases(items: Any, order: int | Literal["auto"] = 8, **fit_params: Any) -
     Args:
         items: list whose members are :class:`SubspaceBasis`, fitted models, ``(A, C, K)``
             tuples, or (T, d) sequences (arrays or lists), which are fitted with
-            :class:`~gaitlab.arma.LinearDynamicalSystem` (``order`` and ``fit_params``).
-        order, fit_params: passed to :class:`~gaitlab.arma.LinearDynamicalSystem`.
+            :class:`~gaitlab.distances.arma.LinearDynamicalSystem` (``order`` and ``fit_params``).
+        order, fit_params: passed to :class:`~gaitlab.distances.arma.LinearDynamicalSystem`.
     """
     # arma imports this package's sequence helper, so it is imported here rather than at the top
-    from gaitlab.arma import PARAMETERS, LinearDynamicalSystem
+    from gaitlab.distances.arma import PARAMETERS, LinearDynamicalSystem
 
     unknown = sorted(set(fit_params) - set(PARAMETERS))
     if unknown:
@@ -203,7 +203,7 @@ def cdist_subspace(
 ) -> np.ndarray:
     """Matrix of subspace-angle distances (gap, Frobenius or Martin) between two sets of models.
 
-    Pairs of the same orders are batched (:func:`~gaitlab.distances._gramians.batch_size`) in
+    Pairs of the same orders are batched (:func:`~gaitlab.distances.gramians.batch_size`) in
     the calling thread. Threads do not help here: each NumPy call of a batch lasts a few µs,
     too short for threads to overlap (measured: two threads took twice the time of one), and
     worker processes would re-import the caller's script under the ``spawn`` start method.
@@ -212,7 +212,7 @@ def cdist_subspace(
         models_a: list of models or sequences (see :func:`fit_bases`); sequences are fitted once.
         models_b: a second such list, or None for the symmetric matrix of ``models_a``.
         metric: ``"gap"``, ``"frobenius"`` or ``"martin"``.
-        order, fit_params: model order and other :class:`~gaitlab.arma.LinearDynamicalSystem`
+        order, fit_params: model order and other :class:`~gaitlab.distances.arma.LinearDynamicalSystem`
             parameters for members given as sequences.
     """
     check_metric(metric)
@@ -232,7 +232,7 @@ def cdist_subspace(
             if idx.size:
                 stack_b = stack_a if (symmetric and nb == na) else _Stacked(bases_b, int(nb))
                 ia, ib = stack_a.position[i[idx]], stack_b.position[j[idx]]
-                values[idx] = _gramians.modal_reduce(stack_a.stack, stack_b.stack, ia, ib, metric)
+                values[idx] = gramians.modal_reduce(stack_a.stack, stack_b.stack, ia, ib, metric)
     for p in np.flatnonzero(~fast):  # ill-conditioned eigenvectors: the joint Stein path
         values[p] = subspace_distance(bases_a[i[p]], bases_b[j[p]], metric, method="stein")
     return _fill(values, i, j, (len(bases_a), len(bases_b)), symmetric)
@@ -243,6 +243,6 @@ class _Stacked:
 
     def __init__(self, bases: Sequence[SubspaceBasis], order: int) -> None:
         members = [k for k, b in enumerate(bases) if b.order == order and b.modal]
-        self.stack = _gramians.ModalStack.of([bases[k] for k in members])
+        self.stack = gramians.ModalStack.of([bases[k] for k in members])
         self.position = np.full(len(bases), -1, dtype=np.int64)
         self.position[members] = np.arange(len(members))

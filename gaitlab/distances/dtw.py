@@ -38,8 +38,8 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from gaitlab.distances import _dtw_backend
-from gaitlab.distances._sequences import as_sequence
+from gaitlab.distances import dtw_backend
+from gaitlab.distances.sequences import as_sequence
 from gaitlab.errors import GaitlabError, ShapeError
 
 __all__ = ["BANDS", "DTWAlignment", "DTWError", "band_mask", "dtw", "dtw_path"]
@@ -172,10 +172,10 @@ def _align(
 ) -> tuple[float, float, np.ndarray | None]:
     n, m = len(x), len(y)
     lo, hi = band_rows(n, m, opts)
-    lib = _dtw_backend.c_library()
+    lib = dtw_backend.c_library()
     path = None
     if lib is None:
-        total, length, steps = _dtw_backend.numpy_dtw(x, y, lo, hi, opts.euclidean, want_path)
+        total, length, steps = dtw_backend.numpy_dtw(x, y, lo, hi, opts.euclidean, want_path)
     else:
         steps = np.zeros((n, m), dtype=np.uint8) if want_path else None
         total_c, length_c = ctypes.c_double(), ctypes.c_double()

@@ -52,9 +52,9 @@ from typing import Any, Literal
 import numpy as np
 import scipy.linalg
 
-from gaitlab._arrays import frozen_copy
-from gaitlab.distances import _gramians
-from gaitlab.distances._gramians import SubspaceError
+from gaitlab.arrays import frozen_copy
+from gaitlab.distances import gramians
+from gaitlab.distances.gramians import SubspaceError
 from gaitlab.errors import ShapeError
 
 __all__ = [
@@ -143,7 +143,7 @@ class SubspaceBasis:
 
     @classmethod
     def from_model(cls, model: Any) -> SubspaceBasis:
-        """The basis of a fitted :class:`~gaitlab.arma.LinearDynamicalSystem` (or any object with A_, C_, K_)."""
+        """The basis of a fitted :class:`~gaitlab.distances.arma.LinearDynamicalSystem` (or any object with A_, C_, K_)."""
         try:
             a, c, k = model.A_, model.C_, model.K_
         except AttributeError as exc:
@@ -153,7 +153,7 @@ class SubspaceBasis:
         return cls(a, c, k)
 
 
-def _atom(f: np.ndarray, c: np.ndarray, name: str) -> _gramians.Atom:
+def _atom(f: np.ndarray, c: np.ndarray, name: str) -> gramians.Atom:
     radius = float(np.max(np.abs(np.linalg.eigvals(f))))
     if not radius < 1.0:
         what = "the model" if name == "A" else "the inverse model (not minimum phase)"
@@ -161,7 +161,7 @@ def _atom(f: np.ndarray, c: np.ndarray, name: str) -> _gramians.Atom:
             f"{name}: expected a stable matrix (spectral radius < 1) for {what}, got spectral radius {radius:.6g}"
         )
     try:
-        return _gramians.atom(f, c)
+        return gramians.atom(f, c)
     except np.linalg.LinAlgError as exc:
         raise SubspaceError(
             f"({name}, C): expected an observable pair (observability Gramian positive definite); {exc}"
@@ -220,10 +220,10 @@ def _pair(b1: SubspaceBasis, b2: SubspaceBasis, method: str, what: str) -> np.nd
         raise SubspaceError(f"method: expected 'modal' or 'stein', got {method!r}")
     check_outputs([b1, b2])
     if method == "modal" and b1.modal and b2.modal:
-        stack_1, stack_2 = _gramians.ModalStack.of([b1]), _gramians.ModalStack.of([b2])
-        return _gramians.modal_reduce(stack_1, stack_2, np.array([0]), np.array([0]), what)[0]
-    h = _gramians.whitened_schur(*_gramians.stein_blocks(b1, b2), b1.order, b2.order)
-    return _gramians.reduce(h, what)[0]
+        stack_1, stack_2 = gramians.ModalStack.of([b1]), gramians.ModalStack.of([b2])
+        return gramians.modal_reduce(stack_1, stack_2, np.array([0]), np.array([0]), what)[0]
+    h = gramians.whitened_schur(*gramians.stein_blocks(b1, b2), b1.order, b2.order)
+    return gramians.reduce(h, what)[0]
 
 
 def check_outputs(bases: Sequence[SubspaceBasis]) -> None:

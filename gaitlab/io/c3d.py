@@ -1,4 +1,4 @@
-"""C3D motion-capture files → :class:`~gaitlab.recording.Recording` via ``ezc3d`` (file → **reader** → recording).
+"""C3D motion-capture files → :class:`~gaitlab.io.recording.Recording` via ``ezc3d`` (file → **reader** → recording).
 
 What is read:
 
@@ -43,7 +43,7 @@ from gaitlab.io.units import (
     normalise_length_unit,
     reader,
 )
-from gaitlab.recording import Event, ForcePlate, Recording
+from gaitlab.io.recording import Event, ForcePlate, Recording
 
 __all__ = ["read_c3d"]
 

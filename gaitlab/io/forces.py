@@ -1,4 +1,4 @@
-"""Plain force-plate files (``.forces``) → :class:`~gaitlab.recording.ForcePlate` values (file → **reader** → recording).
+"""Plain force-plate files (``.forces``) → :class:`~gaitlab.io.recording.ForcePlate` values (file → **reader** → recording).
 
 The format (written by Motion Analysis Cortex; the BMC walking trials use it)::
 
@@ -31,7 +31,7 @@ import numpy as np
 
 from gaitlab.errors import FormatError, UnitsError
 from gaitlab.io.units import length_factor, moment_factor, parse_float, parse_rows, read_text, reader
-from gaitlab.recording import ForcePlate
+from gaitlab.io.recording import ForcePlate
 
 __all__ = ["cop_and_free_moment", "read_forces"]
 

@@ -4,7 +4,7 @@ Both formats are text: a header of ``key=value`` lines (``nRows``, ``nColumns``,
 ``inDegrees``) and free text, closed by ``endheader``; then a line of column names and rows of
 numbers separated by tabs or spaces. :func:`read_opensim_table` returns them as a
 :class:`OpenSimTable`; :func:`read_grf_mot` turns the ground-reaction columns of an external
-loads file into :class:`~gaitlab.recording.ForcePlate` values.
+loads file into :class:`~gaitlab.io.recording.ForcePlate` values.
 
 OpenSim writes SI units: forces [N], centres of pressure [m], torques [N·m]; rotational
 coordinates in degrees when ``inDegrees=yes`` (translations such as ``pelvis_tx`` are metres
@@ -24,7 +24,7 @@ import numpy as np
 
 from gaitlab.errors import FormatError
 from gaitlab.io.units import parse_float, parse_rows, read_text, reader, snap_uniform_time
-from gaitlab.recording import ForcePlate
+from gaitlab.io.recording import ForcePlate
 
 __all__ = ["DEFAULT_GRF_FEET", "OpenSimTable", "read_grf_mot", "read_opensim_table"]
 

@@ -1,4 +1,4 @@
-"""CSV files of 3D joint or marker positions → :class:`~gaitlab.recording.Recording` (file → **reader** → recording).
+"""CSV files of 3D joint or marker positions → :class:`~gaitlab.io.recording.Recording` (file → **reader** → recording).
 
 The format, comma-separated, one row per frame::
 
@@ -34,7 +34,7 @@ from gaitlab.io.units import (
     reader,
     snap_uniform_time,
 )
-from gaitlab.recording import Recording
+from gaitlab.io.recording import Recording
 
 __all__ = ["read_positions_csv"]
 

@@ -30,7 +30,7 @@ from gaitlab.io.positions import read_positions_csv
 from gaitlab.io.trc import read_trc
 from gaitlab.io.units import read_text
 from gaitlab.io.video import read_video_csv, read_winter_table
-from gaitlab.recording import ForcePlate, Recording
+from gaitlab.io.recording import ForcePlate, Recording
 
 __all__ = ["read_force_plates", "read_recording"]
 

@@ -1,4 +1,4 @@
-"""OpenSim/Motion Analysis TRC marker files → :class:`~gaitlab.recording.Recording` (file → **reader** → recording).
+"""OpenSim/Motion Analysis TRC marker files → :class:`~gaitlab.io.recording.Recording` (file → **reader** → recording).
 
 A TRC file is tab-separated text::
 
@@ -35,7 +35,7 @@ from gaitlab.io.units import (
     reader,
     snap_uniform_time,
 )
-from gaitlab.recording import Recording
+from gaitlab.io.recording import Recording
 
 __all__ = ["read_trc"]
 

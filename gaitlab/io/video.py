@@ -1,4 +1,4 @@
-"""2D points digitised in video frames → :class:`~gaitlab.recording.Recording` (file → **reader** → recording).
+"""2D points digitised in video frames → :class:`~gaitlab.io.recording.Recording` (file → **reader** → recording).
 
 Two sources of sagittal (2D) data:
 
@@ -38,7 +38,7 @@ from gaitlab.io.units import (
     reader,
     snap_uniform_time,
 )
-from gaitlab.recording import Recording
+from gaitlab.io.recording import Recording
 
 __all__ = ["read_video_csv", "read_winter_table"]
 

@@ -1,6 +1,6 @@
 """Markers → joint centres → sagittal angles, gait events and cycles.
 
-Data flow: an aligned :class:`~gaitlab.recording.Recording` (world axes, metres) →
+Data flow: an aligned :class:`~gaitlab.io.recording.Recording` (world axes, metres) →
 :mod:`~gaitlab.kinematics.markersets` (which marker plays which role) →
 :mod:`~gaitlab.kinematics.joint_centres` (with static-trial
 :mod:`~gaitlab.kinematics.calibration`) → :mod:`~gaitlab.kinematics.sagittal` (segment pitches

@@ -4,7 +4,7 @@ A cycle of one foot runs from its heel strike to its next heel strike. Frames ar
 nearest the event times; a cycle includes both ends, so consecutive cycles share a frame.
 
 >>> import numpy as np
->>> from gaitlab.recording import Event
+>>> from gaitlab.io.recording import Event
 >>> t = np.arange(0, 3.0, 0.01)
 >>> strikes = [Event("heel_strike", "right", x) for x in (0.2, 1.3, 2.4)]
 >>> cut_cycles(t, strikes, "right")
@@ -22,7 +22,7 @@ import numpy as np
 from gaitlab.errors import ShapeError
 from gaitlab.joints import STANCES
 from gaitlab.kinematics.events import EventError
-from gaitlab.recording import Event
+from gaitlab.io.recording import Event
 
 __all__ = ["cut_cycles", "time_normalise"]
 

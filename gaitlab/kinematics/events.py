@@ -16,7 +16,7 @@ Three sources, in order of trust:
 :func:`detect_events` with ``method="auto"`` keeps every event of the best source and fills the
 rest of the trial from the lower ones: an event of a lower source is dropped when one of the
 same kind and foot from a better source lies within ``tolerance_s``. Every
-:class:`~gaitlab.recording.Event` says its ``source`` (``"force_plate"``, ``"file"``,
+:class:`~gaitlab.io.recording.Event` says its ``source`` (``"force_plate"``, ``"file"``,
 ``"kinematic"``).
 """
 
@@ -30,7 +30,7 @@ from scipy.signal import find_peaks
 from gaitlab.errors import GaitlabError
 from gaitlab.joints import STANCES, Stance, other_side
 from gaitlab.kinematics.markersets import MarkerSet, detect_marker_set
-from gaitlab.recording import Event, ForcePlate, Recording
+from gaitlab.io.recording import Event, ForcePlate, Recording
 
 __all__ = [
     "EventError",

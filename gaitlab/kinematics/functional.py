@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitlab._arrays import frozen_copy
+from gaitlab.arrays import frozen_copy
 from gaitlab.errors import GaitlabError, ShapeError
 from gaitlab.kinematics.calibration import rigid_fit
 from gaitlab.kinematics.pitches import pitch_forward

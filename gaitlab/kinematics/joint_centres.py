@@ -41,8 +41,8 @@ from gaitlab.kinematics.functional import (
     score_centre,
 )
 from gaitlab.kinematics.markersets import MarkerSet
-from gaitlab.recording import Recording
-from gaitlab.segments import get_table
+from gaitlab.io.recording import Recording
+from gaitlab.body.segments import get_table
 
 __all__ = ["JointCentres", "harrington_hip_centres", "joint_centres"]
 

@@ -30,7 +30,7 @@ from typing import cast
 import numpy as np
 
 from gaitlab.errors import GaitlabError, MarkerNotFound
-from gaitlab.recording import Recording
+from gaitlab.io.recording import Recording
 
 __all__ = ["MARKER_SETS", "MarkerSet", "detect_marker_set"]
 

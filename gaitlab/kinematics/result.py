@@ -2,7 +2,7 @@
 
 :class:`SagittalKinematics` is what :func:`gaitlab.kinematics.sagittal_kinematics` returns for
 both the two-sided marker sets and the one-sided 2D ones (:mod:`~gaitlab.kinematics.symmetry`),
-and what the measured inverse dynamics (:mod:`gaitlab.measured`) reads.
+and what the measured inverse dynamics (:mod:`gaitlab.dynamics.measured`) reads.
 """
 
 from __future__ import annotations
@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from gaitlab._arrays import frozen_copy
+from gaitlab.arrays import frozen_copy
 from gaitlab.errors import ShapeError
 from gaitlab.joints import N_JOINTS, joint_index
-from gaitlab.recording import Event
+from gaitlab.io.recording import Event
 from gaitlab.trajectory import Trajectory
 
 __all__ = ["SagittalKinematics"]
@@ -31,7 +31,7 @@ class SagittalKinematics:
         time_s: (T,) sample times [s].
         stance: (T,) ``"right"``/``"left"``, the foot on the ground joint.
         angles_rad: (T, 11) public angles in :data:`gaitlab.joints.JOINTS` order [rad].
-        segment_pitch_rad: link (:data:`gaitlab.body.LINKS`) → (T,) pitch [rad].
+        segment_pitch_rad: link (:data:`gaitlab.body.anthropometry.LINKS`) → (T,) pitch [rad].
         points_m: ``hip_r``, ``mid_hip``, ``knee_l``, ``heel_r``, ``toe_l``, ``mid_shoulder``,
             ``elbow_r``, ... → (T, 2) world (x, z) positions [m].
         segment_lengths_m: link → mean 3D length over the trial [m] (thigh hip → knee, shank

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitlab.body import LINKS
+from gaitlab.body.anthropometry import LINKS
 from gaitlab.errors import ShapeError, TrajectoryError
 from gaitlab.joints import JOINTS, N_JOINTS, STANCES
 from gaitlab.kinematics.events import detect_events, stance_from_events
@@ -41,7 +41,7 @@ from gaitlab.kinematics.markersets import MarkerSet, detect_marker_set
 from gaitlab.kinematics.pitches import foot_geometry, midstance_frames, pitch_down, pitch_forward, pitch_up
 from gaitlab.kinematics.result import SagittalKinematics
 from gaitlab.kinematics.symmetry import one_sided_kinematics
-from gaitlab.recording import Event, Recording
+from gaitlab.io.recording import Event, Recording
 
 __all__ = ["SagittalKinematics", "sagittal_kinematics"]
 
@@ -116,7 +116,7 @@ def sagittal_kinematics(
     """Segment pitches, the 11 public angles, joint-centre paths and segment lengths.
 
     Args:
-        recording: walking trial **in world axes** (:func:`gaitlab.io.axes.align`) [m].
+        recording: walking trial **in world axes** (:func:`gaitlab.kinematics.axes.align`) [m].
         marker_set: detected from the marker names when None.
         static: standing trial (feet flat), in world axes, same marker set: places knee and
             ankle centres the walking trial cannot see and zeroes the foot pitch.

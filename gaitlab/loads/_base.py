@@ -20,7 +20,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from gaitlab.body import Body
+from gaitlab.body.anthropometry import Body
 from gaitlab.errors import GaitlabError
 
 __all__ = ["Condition", "LoadError", "Normal"]
@@ -37,7 +37,7 @@ class Condition:
     name: ClassVar[str] = "normal"
     #: The edits depend on the stance and the reference instant, not on the elapsed walking
     #: time: a periodic reference's repeated phases get the same inputs, so
-    #: :func:`gaitlab.synthesis.synthesize` prepares each distinct phase once. A condition that
+    #: :func:`gaitlab.synthesis.walk.synthesize` prepares each distinct phase once. A condition that
     #: changes over the walk (fatigue, say) sets this False.
     time_invariant: ClassVar[bool] = True
 

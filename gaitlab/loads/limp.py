@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from gaitlab.body import Body
+from gaitlab.body.anthropometry import Body
 from gaitlab.joints import joint_index
 from gaitlab.loads._base import Condition, LoadError
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
-from gaitlab.body import Body, PointMass
+from gaitlab.body.anthropometry import Body, PointMass
 from gaitlab.loads._base import Condition, LoadError
 
 __all__ = ["ThighLoad"]

@@ -1,6 +1,6 @@
 """Browser playback of gaits with meshcat (sits on top of the data flow; nothing below imports it).
 
-A walk (a :class:`~gaitlab.synthesis.Synthesis` or a :class:`~gaitlab.trajectory.Trajectory`)
+A walk (a :class:`~gaitlab.synthesis.walk.Synthesis` or a :class:`~gaitlab.trajectory.Trajectory`)
 becomes world placements of every link (:func:`frames_world`), then a meshcat scene: the
 chain's box and cylinder visuals, the floor, loads drawn as spheres where their point masses
 are, an optional ground-reaction arrow and an optional second gait as a translucent ghost or
@@ -14,11 +14,11 @@ HTML file that plays offline. This is the only package that imports meshcat.
 * :mod:`~gaitlab.viewer.export`: the commands as one offline HTML page.
 * :mod:`~gaitlab.viewer.live`: the commands sent to a loopback meshcat server.
 
-meshcat is imported on first use (:mod:`gaitlab.viewer._base`), so importing this works
+meshcat is imported on first use (:mod:`gaitlab.viewer.base`), so importing this works
 without it.
 """
 
-from gaitlab.viewer._base import ViewerError
+from gaitlab.viewer.base import ViewerError
 from gaitlab.viewer.export import export_html
 from gaitlab.viewer.live import Viewer, play
 

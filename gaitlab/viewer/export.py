@@ -15,10 +15,10 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from gaitlab.body import Body
-from gaitlab.synthesis import Synthesis
+from gaitlab.body.anthropometry import Body
+from gaitlab.synthesis.walk import Synthesis
 from gaitlab.trajectory import Trajectory
-from gaitlab.viewer._base import ViewerError, _meshcat
+from gaitlab.viewer.base import ViewerError, _meshcat
 from gaitlab.viewer.scene import _scene
 from gaitlab.viewer.world import _Walk, _walks
 
@@ -43,7 +43,7 @@ def export_html(
         path: the ``.html`` file, written atomically (temporary file, then rename).
         body: the body the walk was made with (default 75 kg, 1.75 m); a condition named in
             the walk's ``metadata['spec']`` (synthesized walks) is applied to it, so a backpack
-            or thigh load is drawn. Pass the unloaded body, as to :func:`~gaitlab.synthesis.synthesize`.
+            or thigh load is drawn. Pass the unloaded body, as to :func:`~gaitlab.synthesis.walk.synthesize`.
         compare: a second walk, drawn as a translucent ghost (``ghost=True``) or beside the
             first, offset by :data:`~gaitlab.viewer.SIDE_BY_SIDE_M` in y; ``compare_body`` (default ``body``).
         grf: ``(force_n, cop_m)``, each (T, 2) world (x, z): ground-reaction force [N] and

@@ -17,10 +17,10 @@ import webbrowser
 from functools import cache
 from typing import Any
 
-from gaitlab.body import Body
-from gaitlab.synthesis import Synthesis
+from gaitlab.body.anthropometry import Body
+from gaitlab.synthesis.walk import Synthesis
 from gaitlab.trajectory import Trajectory
-from gaitlab.viewer._base import ViewerError, _meshcat
+from gaitlab.viewer.base import ViewerError, _meshcat
 from gaitlab.viewer.scene import _Lowered, _scene
 from gaitlab.viewer.world import _Walk, _walks
 

@@ -16,10 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from gaitlab.body import LINKS
-from gaitlab.chain import stance_chain
+from gaitlab.body.anthropometry import LINKS
+from gaitlab.body.chain import stance_chain
 from gaitlab.errors import ShapeError
-from gaitlab.viewer._base import ViewerError, _meshcat
+from gaitlab.viewer.base import ViewerError, _meshcat
 from gaitlab.viewer.world import _proximal_offsets, _Walk
 
 #: Ground-reaction arrow length per newton [m/N]: body weight (~750 N) draws ~0.75 m.

@@ -3,7 +3,7 @@
 :func:`frames_world` gives the world placement of every link frame in every frame of a walk,
 from each frame's stance model moved by its stance pivot; :func:`accumulated_pivots` makes
 those pivots for a trajectory that brings none. :func:`_as_walk` turns a
-:class:`~gaitlab.synthesis.Synthesis` or a :class:`~gaitlab.trajectory.Trajectory` into a
+:class:`~gaitlab.synthesis.walk.Synthesis` or a :class:`~gaitlab.trajectory.Trajectory` into a
 :class:`_Walk`: its body with the condition named in its metadata applied, the body's models
 and the link frames, ready for :mod:`gaitlab.viewer.scene` to draw. No meshcat here.
 """
@@ -17,14 +17,14 @@ from typing import Any
 import numpy as np
 
 import gaitlab.loads as loads
-from gaitlab.body import LINKS, Body, build_body, segment_kind
+from gaitlab.body.anthropometry import LINKS, Body, build_body, segment_kind
 from gaitlab.errors import ShapeError, TrajectoryError
 from gaitlab.joints import N_JOINTS, STANCES
-from gaitlab.model import GaitModel
-from gaitlab.synthesis import Synthesis
+from gaitlab.body.model import GaitModel
+from gaitlab.synthesis.walk import Synthesis
 from gaitlab.trajectory import Trajectory
-from gaitlab.viewer._base import ViewerError
-from gaitlab.walker import foot_points
+from gaitlab.viewer.base import ViewerError
+from gaitlab.synthesis.stance_switch import foot_points
 
 #: Segment kind → the joint at its anatomical proximal end.
 _PROXIMAL_JOINT = {
@@ -100,7 +100,7 @@ def accumulated_pivots(gait_model: GaitModel, stance: Any, angles_rad: Any) -> n
     """(T, 2) world (x, z) stance pivots of a trajectory without them, starting at (0, 0) [m].
 
     At each stance switch the new pivot is where the new stance foot's pivot point was in the
-    last frame of the old stance (as :func:`gaitlab.walker.switch_stance` re-roots the walker).
+    last frame of the old stance (as :func:`gaitlab.synthesis.stance_switch.switch_stance` re-roots the walker).
     """
     st = np.asarray(stance).astype(str)
     _, st, angles = _check_sequence(np.zeros(st.shape[0]), st, angles_rad)

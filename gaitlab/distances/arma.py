@@ -1,0 +1,241 @@
+"""ARMA models of gait sequences: a linear dynamical system identified by SVD (sequences → **arma** → distances).
+
+An angle or torque sequence y(t) ∈ R^d, t = 0..T-1, is modelled as the output of a linear
+dynamical system with n hidden states,
+
+    x(t+1) = A x(t) + w(t),    y(t) = mean + C x(t) + v(t),
+    cov[w; v] = [[Q, S], [Sᵀ, R]],
+
+identified in closed form as in Doretto et al. (2003, "Dynamic textures", IJCV 51:91-109):
+centre the data, take the SVD Yᶜ = U Σ Vᵀ of the (d, T) centred data, set C = U[:, :n] and the
+states X = Σ[:n] V[:, :n]ᵀ, fit A by least squares X[:, 1:] ≈ A X[:, :-1], and read Q, R, S
+from the residuals w(t) = x(t+1) - A x(t), v(t) = yᶜ(t) - C x(t) (t = 0..T-2, divided by T-1).
+
+The unique *innovation form* of the same process is
+
+    x(t+1) = A x(t) + K e(t),    y(t) = mean + C x(t) + e(t),    cov e = C P Cᵀ + R,
+
+with K the steady-state Kalman gain, P the stabilising solution of the discrete algebraic
+Riccati equation with the cross term S (``scipy.linalg.solve_discrete_are``). Its inverse
+model, with state matrix A - K C, is stable; the subspace angles of
+:mod:`gaitlab.distances.subspace` compare models through A, C and A - K C.
+
+Choices (all documented on :class:`LinearDynamicalSystem`): the default order is 8, capped by
+d, T - 2 and the numerical rank of the data; ``order="auto"`` keeps the smallest n whose
+singular values hold ``energy`` of Σσ². Eigenvalues of A with modulus above ``max_radius``
+are moved radially onto that circle, because the observability Gramians used downstream need
+a stable A. Because v(t) ⊥ range(C) by construction, R is singular; ``noise_floor`` adds
+``noise_floor`` × (mean output variance) to its diagonal so that the Riccati solution and K are
+unique.
+
+>>> import numpy as np
+>>> t = np.arange(300) / 100.0
+>>> rng = np.random.default_rng(0)
+>>> y = np.stack([np.sin(2 * np.pi * t), np.cos(2 * np.pi * t), np.sin(4 * np.pi * t)], axis=1)
+>>> lds = LinearDynamicalSystem(order=2).fit(y + 0.01 * rng.standard_normal(y.shape))
+>>> lds.A_.shape, lds.C_.shape, lds.K_.shape
+((2, 2), (3, 2), (2, 3))
+>>> bool(np.max(np.abs(np.linalg.eigvals(lds.A_ - lds.K_ @ lds.C_))) < 1)
+True
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+import scipy.linalg
+
+from gaitlab.distances.sequences import as_sequence
+from gaitlab.errors import GaitlabError
+
+__all__ = ["PARAMETERS", "ARMAError", "LinearDynamicalSystem", "NotFittedError"]
+
+#: The constructor parameters of :class:`LinearDynamicalSystem`.
+PARAMETERS: tuple[str, ...] = ("order", "energy", "max_radius", "noise_floor")
+#: Relative singular-value threshold below which a direction of the data counts as empty.
+_RANK_RTOL = 1e-10
+
+
+class ARMAError(GaitlabError, ValueError):
+    """A linear dynamical system cannot be identified from the given sequence or parameters."""
+
+
+class NotFittedError(ARMAError, AttributeError):
+    """A fitted attribute was read before :meth:`LinearDynamicalSystem.fit`."""
+
+
+class LinearDynamicalSystem:
+    """Linear dynamical system (state-space ARMA model) identified by the SVD subspace method.
+
+    Args:
+        order: number of hidden states n, or ``"auto"`` for the smallest n whose singular
+            values hold ``energy`` of the total Σσ². The order used is capped at
+            min(d, T - 2, numerical rank of the centred data) and stored in ``order_``.
+        energy: fraction of Σσ² kept by ``order="auto"``, in (0, 1].
+        max_radius: largest eigenvalue modulus allowed for A, in (0, 1); eigenvalues beyond
+            it are moved radially onto it (A = V Λ V⁻¹ rebuilt; conjugate pairs move
+            together, so A stays real).
+        noise_floor: added to the diagonal of R, relative to the mean output variance
+            tr(cov y)/d, so that the Riccati equation has a unique stabilising solution.
+
+    Attributes (after :meth:`fit`):
+        order_: n used.
+        mean_: (d,) output mean [units of y].
+        C_: (d, n) output matrix with orthonormal columns.
+        A_: (n, n) state transition matrix, spectral radius ≤ ``max_radius``.
+        states_: (T, n) identified states X, time first.
+        singular_values_: (min(d, T),) singular values of the centred data.
+        Q_, R_, S_: (n, n), (d, d), (n, d) state-noise, output-noise (with the floor) and
+            cross covariances.
+        K_: (n, d) steady-state Kalman gain of the innovation form.
+        innovation_cov_: (d, d) covariance C P Cᵀ + R of the innovations e(t).
+        riccati_: (n, n) stabilising Riccati solution P (state prediction error covariance).
+        n_projected_: number of eigenvalues of A moved onto ``max_radius``.
+    """
+
+    def __init__(
+        self,
+        order: int | Literal["auto"] = 8,
+        *,
+        energy: float = 0.99,
+        max_radius: float = 0.999,
+        noise_floor: float = 1e-6,
+    ) -> None:
+        self.order = order
+        self.energy = energy
+        self.max_radius = max_radius
+        self.noise_floor = noise_floor
+
+    def __repr__(self) -> str:
+        return (
+            f"LinearDynamicalSystem(order={self.order!r}, energy={self.energy!r}, "
+            f"max_radius={self.max_radius!r}, noise_floor={self.noise_floor!r})"
+        )
+
+    def __getattr__(self, name: str) -> Any:  # only called for missing attributes
+        if name.endswith("_") and not name.startswith("_"):
+            raise NotFittedError(f"LinearDynamicalSystem.{name} is set by fit(); call fit(Y) first")
+        raise AttributeError(name)
+
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """The constructor parameters, as scikit-learn estimators report them."""
+        return {name: getattr(self, name) for name in PARAMETERS}
+
+    def set_params(self, **params: Any) -> LinearDynamicalSystem:
+        """Set constructor parameters (validated at :meth:`fit`); returns self."""
+        for name, value in params.items():
+            if name not in PARAMETERS:
+                raise ARMAError(f"unknown parameter {name!r}; valid parameters are: {', '.join(PARAMETERS)}")
+            setattr(self, name, value)
+        return self
+
+    def fit(self, Y: Any) -> LinearDynamicalSystem:
+        """Identify the model from one sequence.
+
+        Args:
+            Y: (T, d) sequence, time first, T ≥ 3 [any units; channels are compared as given,
+                so scale mixed units (angles and torques) beforehand].
+
+        Returns:
+            self, with the fitted attributes set.
+
+        Raises:
+            ARMAError: invalid parameters, fewer than 3 frames, a constant sequence, or no
+                stabilising Riccati solution.
+        """
+        self._check_params()
+        y = as_sequence(Y, "sequence to fit")
+        n_frames, d = y.shape
+        if n_frames < 3:
+            raise ARMAError(f"sequence to fit: expected at least 3 frames, got {n_frames}")
+        mean = y.mean(axis=0)
+        yc = (y - mean).T  # (d, T)
+        u, sv, vt = np.linalg.svd(yc, full_matrices=False)
+        rank = int(np.sum(sv > _RANK_RTOL * sv[0])) if sv[0] > 0 else 0
+        if rank == 0:
+            raise ARMAError(
+                f"sequence to fit: all {n_frames} frames are equal; a constant sequence has no dynamics"
+            )
+        n = self._select_order(sv, min(d, n_frames - 2, rank))
+        c = u[:, :n]
+        x = sv[:n, None] * vt[:n]  # (n, T)
+        past, future = x[:, :-1], x[:, 1:]
+        a = np.linalg.lstsq(past.T, future.T, rcond=None)[0].T
+        a, n_projected = _project_stable(a, self.max_radius)
+        w = future - a @ past
+        v = yc[:, :-1] - c @ past
+        m = n_frames - 1
+        q, s, r = w @ w.T / m, w @ v.T / m, v @ v.T / m
+        r = r + self.noise_floor * float(np.trace(yc @ yc.T)) / (n_frames * d) * np.eye(d)
+        p, k, innovation = _innovation_form(a, c, q, r, s)
+        self.order_ = n
+        self.mean_, self.C_, self.A_ = mean, c, a
+        self.states_ = np.ascontiguousarray(x.T)
+        self.singular_values_ = sv
+        self.Q_, self.R_, self.S_ = q, r, s
+        self.riccati_, self.K_, self.innovation_cov_ = p, k, innovation
+        self.n_projected_ = n_projected
+        return self
+
+    def _check_params(self) -> None:
+        order_ok = self.order == "auto" or (
+            isinstance(self.order, (int, np.integer)) and not isinstance(self.order, bool) and self.order >= 1
+        )
+        if not order_ok:
+            raise ARMAError(f"order: expected a positive integer or 'auto', got {self.order!r}")
+        checks = (
+            ("energy", "a fraction in (0, 1]", lambda v: 0.0 < v <= 1.0),
+            ("max_radius", "a modulus in (0, 1)", lambda v: 0.0 < v < 1.0),
+            ("noise_floor", "a non-negative fraction", lambda v: v >= 0.0),
+        )
+        for name, expected, ok in checks:
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float, np.floating, np.integer)) and ok(float(value))):
+                raise ARMAError(f"{name}: expected {expected}, got {value!r}")
+
+    def _select_order(self, sv: np.ndarray, cap: int) -> int:
+        if self.order == "auto":
+            share = np.cumsum(sv**2) / np.sum(sv**2)
+            wanted = int(np.searchsorted(share, float(self.energy) - 1e-12)) + 1
+        else:
+            wanted = int(self.order)
+        return max(1, min(wanted, cap))
+
+
+def _project_stable(a: np.ndarray, max_radius: float) -> tuple[np.ndarray, int]:
+    """A with every eigenvalue of modulus > ``max_radius`` moved radially onto it, and how many moved."""
+    lam, vec = np.linalg.eig(a)
+    outside = np.abs(lam) > max_radius
+    if not outside.any():
+        return a, 0
+    if np.linalg.cond(vec) > 1e10:
+        # numerically defective A: no reliable eigenbasis, so shrink the whole spectrum instead
+        return a * (max_radius / float(np.max(np.abs(lam)))), int(outside.sum())
+    lam = np.where(outside, lam * (max_radius / np.abs(lam)), lam)
+    projected = (vec * lam) @ np.linalg.inv(vec)
+    return np.ascontiguousarray(projected.real), int(outside.sum())
+
+
+def _innovation_form(
+    a: np.ndarray, c: np.ndarray, q: np.ndarray, r: np.ndarray, s: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Riccati solution P, Kalman gain K and innovation covariance of the steady-state predictor."""
+    try:
+        p = scipy.linalg.solve_discrete_are(a.T, c.T, q, r, s=s)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise ARMAError(
+            f"no stabilising Riccati solution for the identified model (order {a.shape[0]}, "
+            f"{c.shape[0]} outputs): {exc}; lower the order or raise noise_floor"
+        ) from exc
+    p = 0.5 * (p + p.T)
+    innovation = c @ p @ c.T + r
+    innovation = 0.5 * (innovation + innovation.T)
+    k = np.linalg.solve(innovation, (a @ p @ c.T + s).T).T
+    radius = float(np.max(np.abs(np.linalg.eigvals(a - k @ c))))
+    if not radius < 1.0:
+        raise ARMAError(
+            f"the Riccati solution does not stabilise the predictor: spectral radius of A - K C "
+            f"is {radius:.6g}, expected < 1; lower the order or raise noise_floor"
+        )
+    return p, k, innovation

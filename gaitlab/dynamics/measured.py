@@ -1,0 +1,307 @@
+"""Inverse dynamics of measured walking, two ways (kinematics + plates → **measured** → torques).
+
+* **Force-plate mode** (:func:`inverse_dynamics_grf`): the body is rooted at its trunk on a
+  sliding, pitching root that follows the measured mid-hip point; measured ground reactions
+  act on the feet at their centres of pressure. Every leg joint's torque then comes from the
+  segments below it and the forces on them (bottom-up). The generalized forces of the three
+  root coordinates are the **residuals**: what the chain needs at its root beyond the measured
+  reactions (zero for perfect data and model).
+* **Study mode** (:func:`inverse_dynamics_study`): the study's ground-joint chain, rooted at the
+  stance foot, with its pivot (a point fixed in the foot) following the measured foot —
+  so the foot rolls as it did — on two sliding root coordinates. No plates needed; torques come
+  from the segments above each joint (top-down), exact in single support. The root's
+  generalized forces estimate the ground reaction.
+
+Both return public-order torques (T, 11) [N·m] with the sign conventions of
+``docs/conventions.md``; ``ground`` is the moment about the stance foot's pivot of the
+(measured or estimated) floor reaction.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Literal, Protocol
+
+import numpy as np
+import pinocchio as pin
+from scipy import signal
+
+from gaitlab.body.anthropometry import LINKS, Body, with_segment_lengths
+from gaitlab.dynamics.contact import PointForce, external_forces
+from gaitlab.dynamics.differentiate import DEFAULT_SMOOTHING, Smoothing, derivatives
+from gaitlab.dynamics.inverse import rnea_frames
+from gaitlab.errors import ModeError
+from gaitlab.joints import JOINTS, N_JOINTS, STANCES
+from gaitlab.body.model import StanceModel, floating_model
+from gaitlab.io.recording import ForcePlate
+
+__all__ = [
+    "MeasuredInverseDynamics",
+    "SagittalMotion",
+    "inverse_dynamics_grf",
+    "inverse_dynamics_study",
+    "personalised_body",
+    "plate_forces_at",
+]
+
+#: A plate carries load above this vertical force [N].
+LOADED_N = 20.0
+
+
+class SagittalMotion(Protocol):
+    """What the dynamics needs from measured kinematics (``gaitlab.kinematics``), read only."""
+
+    @property
+    def time_s(self) -> np.ndarray: ...
+    @property
+    def stance(self) -> np.ndarray: ...
+    @property
+    def angles_rad(self) -> np.ndarray: ...
+    @property
+    def segment_pitch_rad(self) -> Mapping[str, np.ndarray]: ...
+    @property
+    def points_m(self) -> Mapping[str, np.ndarray]: ...
+    @property
+    def segment_lengths_m(self) -> Mapping[str, float]: ...
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=float) if a.dtype.kind != "U" else np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class MeasuredInverseDynamics:
+    """Torques of a measured trial.
+
+    Attributes:
+        time_s, stance: per frame.
+        torques_nm: (T, 11) public order [N·m].
+        root_force_n: (T, 2) world (x, z) force at the root [N]: force-plate mode, the residual
+            force; study mode, the estimated ground reaction on the stance foot.
+        root_moment_nm: (T,) force-plate mode, the residual moment about the mid-hip point
+            [N·m]; study mode, equal to the ``ground`` torque.
+        mode: ``grf`` or ``study``.
+        mass_kg: body mass, for :meth:`per_kg`.
+    """
+
+    time_s: np.ndarray
+    stance: np.ndarray
+    torques_nm: np.ndarray
+    root_force_n: np.ndarray
+    root_moment_nm: np.ndarray
+    mode: str
+    mass_kg: float
+    metadata: Mapping[str, Any] = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        for name in ("time_s", "stance", "torques_nm", "root_force_n", "root_moment_nm"):
+            object.__setattr__(self, name, _ro(np.asarray(getattr(self, name))))
+        object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
+
+    def per_kg(self) -> np.ndarray:
+        """(T, 11) torques per body mass [N·m/kg]."""
+        return self.torques_nm / self.mass_kg
+
+    def torque(self, joint: str) -> np.ndarray:
+        return self.torques_nm[:, JOINTS.index(joint)]
+
+
+def personalised_body(body: Body, motion: SagittalMotion) -> Body:
+    """``body`` with the trial's measured segment lengths and foot geometry."""
+    lengths = dict(motion.segment_lengths_m)
+
+    def both(key: str) -> float | None:
+        values = [lengths[f"{key}_{s}"] for s in "rl" if f"{key}_{s}" in lengths]
+        return float(np.mean(values)) if values else None
+
+    links = {k: v for k, v in lengths.items() if k in LINKS and not k.startswith("foot")}
+    return with_segment_lengths(
+        body, links, ankle_height_m=both("ankle_height"), heel_m=both("foot_heel"), toe_m=both("foot_toe")
+    )
+
+
+def _rot(pitch: np.ndarray, vec: np.ndarray) -> np.ndarray:
+    """Rotate sagittal (x, z) vectors by ``pitch`` about +y."""
+    c, s = np.cos(pitch), np.sin(pitch)
+    return np.stack([vec[..., 0] * c + vec[..., 1] * s, -vec[..., 0] * s + vec[..., 1] * c], axis=-1)
+
+
+def _pivot(motion: SagittalMotion, side: str, body: Body) -> np.ndarray:
+    """(T, 2) world position of foot ``side``'s (``r``/``l``) ground-joint pivot [m]."""
+    pitch = motion.segment_pitch_rad[f"foot_{side}"]
+    offset = [body.ground_pivot_m, body.ground_pivot_height_m - body.ankle_height_m]
+    return motion.points_m[f"ankle_{side}"] + _rot(pitch, np.broadcast_to(offset, (pitch.shape[0], 2)))
+
+
+def plate_forces_at(
+    time_s: np.ndarray, plate: ForcePlate, cutoff_hz: float | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A plate's force (T, 3), centre of pressure (T, 3) and free moment (T, 3) at ``time_s``.
+
+    Optionally low-pass filtered (zero-lag Butterworth, order 2) first. Samples below
+    :data:`LOADED_N` vertical force carry no force.
+    """
+    force = np.asarray(plate.force_n, dtype=float)
+    moment = np.nan_to_num(np.asarray(plate.free_moment_nm, dtype=float))
+    cop = np.asarray(plate.cop_m, dtype=float)
+    loaded = force[:, 2] > LOADED_N
+    force = np.where(loaded[:, None], np.nan_to_num(force), 0.0)
+    moment = np.where(loaded[:, None], moment, 0.0)
+    if cutoff_hz is not None:
+        b, a = signal.butter(2, cutoff_hz / (0.5 * plate.rate_hz))
+        force, moment = signal.filtfilt(b, a, force, axis=0), signal.filtfilt(b, a, moment, axis=0)
+    out_f = np.stack(
+        [np.interp(time_s, plate.time_s, force[:, k], left=0, right=0) for k in range(3)], axis=1
+    )
+    out_m = np.stack(
+        [np.interp(time_s, plate.time_s, moment[:, k], left=0, right=0) for k in range(3)], axis=1
+    )
+    good = loaded & np.all(np.isfinite(cop), axis=1)
+    if good.any():
+        out_c = np.stack([np.interp(time_s, plate.time_s[good], cop[good, k]) for k in range(3)], axis=1)
+    else:
+        out_c = np.zeros((len(time_s), 3))
+    on = np.interp(time_s, plate.time_s, loaded.astype(float)) > 0.5
+    out_f[~on] = 0.0
+    out_m[~on] = 0.0
+    return out_f, out_c, out_m
+
+
+def _assign_plate(motion: SagittalMotion, force: np.ndarray, cop: np.ndarray, plate: ForcePlate) -> str:
+    if plate.foot is not None:
+        return plate.foot[0]
+    loaded = force[:, 2] > LOADED_N
+    if not loaded.any():
+        return "r"
+    dist = {
+        s: np.nanmean(np.linalg.norm(motion.points_m[f"ankle_{s}"][loaded] - cop[loaded][:, [0, 2]], axis=1))
+        for s in ("r", "l")
+    }
+    return min(dist, key=dist.get)  # type: ignore[arg-type]
+
+
+def inverse_dynamics_grf(
+    body: Body,
+    motion: SagittalMotion,
+    plates: Sequence[ForcePlate],
+    smoothing: Smoothing = DEFAULT_SMOOTHING,
+    *,
+    grf_cutoff_hz: float | None = None,
+    personalise: bool = True,
+) -> MeasuredInverseDynamics:
+    """Bottom-up inverse dynamics with measured ground reactions (force-plate mode).
+
+    Args:
+        body: the subject's body (mass, height, table); segment lengths are replaced by the
+            measured ones when ``personalise`` (default).
+        motion: sagittal kinematics in world axes (x forward, z up).
+        plates: force plates in the same world axes; each is assigned to the foot it names,
+            else to the foot whose ankle is nearest its centre of pressure while loaded.
+        smoothing: applied to the kinematics before differentiation.
+        grf_cutoff_hz: optional low-pass of the plate signals [Hz] (default none).
+    """
+    if not plates:
+        raise ModeError("force-plate mode needs at least one force plate; use mode 'study' without plates")
+    if personalise:
+        body = personalised_body(body, motion)
+    model = floating_model(body)
+    time = np.asarray(motion.time_s, dtype=float)
+    trunk = motion.segment_pitch_rad["trunk"]
+    coords = np.column_stack([motion.points_m["mid_hip"], trunk, motion.angles_rad[:, 1:]])
+    q, v, a = derivatives(time, coords, smoothing)
+    per_foot: list[tuple[str, np.ndarray, np.ndarray, np.ndarray]] = []
+    for plate in plates:
+        force, cop, moment = plate_forces_at(time, plate, grf_cutoff_hz)
+        per_foot.append((_assign_plate(motion, force, cop, plate), force, cop, moment))
+    # Apply each force at the same place relative to the model's ankle as it had to the
+    # measured ankle, so model-vs-marker length differences do not move the lever arm.
+    ankle_fid = {s: model.model.getFrameId(f"foot_{s}") for s in ("r", "l")}
+    tau = np.empty((time.size, model.n_coordinates))
+    qm, vm, am = (model.to_model(x) for x in (q, v, a))
+    ground = np.zeros(time.size)
+    pivots = {s: _pivot(motion, s, body) for s in ("r", "l")}
+    for k in range(time.size):
+        pin.forwardKinematics(model.model, model.data, qm[k])
+        pin.updateFramePlacements(model.model, model.data)
+        forces = []
+        for side, force, cop, moment in per_foot:
+            if force[k, 2] <= 0.0:
+                continue
+            ankle_model = model.data.oMf[ankle_fid[side]].translation
+            offset = cop[k, [0, 2]] - motion.points_m[f"ankle_{side}"][k]
+            point = ankle_model + np.array([offset[0], 0.0, offset[1]])
+            forces.append(PointForce(f"foot_{side}", point, force[k], moment[k]))
+            if side == motion.stance[k][0]:
+                r = cop[k, [0, 2]] - pivots[side][k]
+                ground[k] += r[1] * force[k, 0] - r[0] * force[k, 2] + moment[k, 1]
+        tau[k] = pin.rnea(model.model, model.data, qm[k], vm[k], am[k], external_forces(model, forces))
+    public = model.to_public(tau)
+    torques = np.column_stack([ground, public[:, 3:]])
+    return MeasuredInverseDynamics(
+        time,
+        motion.stance,
+        torques,
+        public[:, :2],
+        public[:, 2],
+        "grf",
+        body.mass_kg,
+        {
+            "smoothing": smoothing.method,
+            "plates": [p.name for p in plates],
+            "plate_feet": [s for s, *_ in per_foot],
+            "personalised": personalise,
+        },
+    )
+
+
+def inverse_dynamics_study(
+    body: Body,
+    motion: SagittalMotion,
+    smoothing: Smoothing = DEFAULT_SMOOTHING,
+    *,
+    personalise: bool = True,
+) -> MeasuredInverseDynamics:
+    """The study's ground-joint model with a rolling contact (no plates needed).
+
+    Each foot's pivot (the body's ground-pivot point, fixed in the foot) and pitch are differentiated as
+    continuous signals; each frame uses the stance model of its stance foot, whose sliding
+    root follows that foot's pivot.
+    """
+    if personalise:
+        body = personalised_body(body, motion)
+    time = np.asarray(motion.time_s, dtype=float)
+    stance = np.asarray(motion.stance)
+    cols = {
+        s: np.column_stack([_pivot(motion, s, body), motion.segment_pitch_rad[f"foot_{s}"]])
+        for s in ("r", "l")
+    }
+    body_q, body_v, body_a = derivatives(time, motion.angles_rad[:, 1:], smoothing)
+    torques = np.empty((time.size, N_JOINTS))
+    root = np.empty((time.size, 2))
+    for s in STANCES:
+        rows = np.flatnonzero(stance == s)
+        if not rows.size:
+            continue
+        fq, fv, fa = derivatives(time, cols[s[0]], smoothing)
+        sm = StanceModel.from_body(body, s, root="sliding")
+        q, v, a = (np.column_stack([f[rows], b[rows]]) for f, b in ((fq, body_q), (fv, body_v), (fa, body_a)))
+        tau = rnea_frames(sm, q, v, a)
+        root[rows] = tau[:, :2]
+        torques[rows] = tau[:, 2:]
+    return MeasuredInverseDynamics(
+        time,
+        stance,
+        torques,
+        root,
+        torques[:, 0],
+        "study",
+        body.mass_kg,
+        {"smoothing": smoothing.method, "personalised": personalise},
+    )
+
+
+Mode = Literal["grf", "study"]

@@ -1,0 +1,132 @@
+"""One trial from file to torques: read → align → fill gaps → kinematics → events → dynamics.
+
+The thin orchestration layer the CLI, the batch driver and the normal-gait fit share. Each step
+is a public function of its own module; this module only chains them and carries the context
+(which file, which static trial) into every error.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from gaitlab.body.anthropometry import Body, build_body
+from gaitlab.dynamics.differentiate import Smoothing
+from gaitlab.errors import AnthropometryError, ModeError
+from gaitlab.kinematics.axes import align
+from gaitlab.kinematics.gaps import GapReport, fill_gaps
+from gaitlab.io.read import read_recording
+from gaitlab.kinematics import SagittalKinematics, detect_marker_set, sagittal_kinematics
+from gaitlab.dynamics.measured import MeasuredInverseDynamics, inverse_dynamics_grf, inverse_dynamics_study
+from gaitlab.io.recording import Recording
+
+__all__ = ["MEASURED_SMOOTHING", "Trial", "load_trial", "subject_body", "trial_inverse_dynamics"]
+
+#: Smoothing of marker-derived angles before differentiation: Butterworth, 4 Hz two-pass
+#: cut-off. Walking marker data are usually filtered at 4-6 Hz (Winter 2009, residual
+#: analysis); the top-down study mode differentiates whole-body motion twice and needs the
+#: lower end (on the OpenSim example, study-mode ankle r = 0.92 at 4 Hz, 0.86 at 5 Hz, 0.79
+#: at 6 Hz against OpenSim's moments; docs/validation.md).
+MEASURED_SMOOTHING = Smoothing("butterworth", cutoff_hz=4.0)
+
+
+@dataclass(frozen=True)
+class Trial:
+    """A walking trial ready for dynamics.
+
+    Attributes:
+        recording: markers and plates in world axes (x forward, z up), gaps filled.
+        static: the standing trial in world axes, or None.
+        kinematics: sagittal angles, joint centres, stance, events.
+        gaps: what was filled or trimmed.
+    """
+
+    recording: Recording
+    static: Recording | None
+    kinematics: SagittalKinematics
+    gaps: GapReport
+
+    @property
+    def source(self) -> str:
+        return self.recording.source
+
+
+def load_trial(
+    path: str | os.PathLike[str],
+    *,
+    forces: str | os.PathLike[str] | None = None,
+    static: str | os.PathLike[str] | None = None,
+    max_gap: int = 10,
+    trim: bool = False,
+    **reader_kwargs: Any,
+) -> Trial:
+    """Read a marker file (``.c3d``, ``.trc``, positions ``.csv``) and compute its kinematics.
+
+    Args:
+        path: the walking trial.
+        forces: a separate force file (``.mot``, ``.forces``) for it.
+        static: a standing trial with the same markers (knee/ankle centres, foot zero).
+        max_gap: longest marker gap filled by interpolation [frames]; longer gaps raise a
+            :class:`~gaitlab.errors.GapError` naming the marker and frames unless ``trim``.
+        trim: cut the trial to its longest stretch without long gaps.
+    """
+    raw = read_recording(path, forces=forces, **reader_kwargs)
+    marker_set = detect_marker_set(raw)
+    required = [n for n in marker_set.all_names() if n in raw.point_names]
+    recording, report = fill_gaps(align(raw), max_gap, trim=trim, required=required)
+    static_rec = None
+    if static is not None:
+        static_raw = read_recording(static)
+        static_rec, _ = fill_gaps(
+            align(static_raw),
+            max_gap,
+            trim=True,
+            required=[n for n in required if n in static_raw.point_names],
+        )
+    kinematics = sagittal_kinematics(recording, marker_set, static_rec)
+    return Trial(recording, static_rec, kinematics, report)
+
+
+def subject_body(
+    trial: Trial, mass_kg: float | None = None, height_m: float | None = None, table: str = "winter"
+) -> Body:
+    """The subject's body: mass and height from the arguments, else from the file's metadata."""
+    meta = trial.recording.metadata
+    mass = mass_kg if mass_kg is not None else meta.get("subject_mass_kg")
+    height = height_m if height_m is not None else meta.get("subject_height_m")
+    if mass is None:
+        raise AnthropometryError(f"{trial.source}: the file has no subject mass; pass mass_kg (--mass KG)")
+    if height is None:
+        height = _height_from_markers(trial)
+    return build_body(float(mass), float(height), table)
+
+
+def _height_from_markers(trial: Trial) -> float:
+    """Stature estimate when the file has none: leg length / 0.530 (Winter's hip height)."""
+    lengths = trial.kinematics.segment_lengths_m
+    leg = np.mean(
+        [lengths[f"thigh_{s}"] + lengths[f"shank_{s}"] + lengths[f"ankle_height_{s}"] for s in "rl"]
+    )
+    return float(np.clip(leg / 0.530, 0.5, 2.5))
+
+
+def trial_inverse_dynamics(
+    trial: Trial,
+    body: Body,
+    mode: Literal["grf", "study"] = "grf",
+    smoothing: Smoothing = MEASURED_SMOOTHING,
+    **kwargs: Any,
+) -> MeasuredInverseDynamics:
+    """Torques of the trial: ``grf`` (bottom-up with its force plates) or ``study`` (no plates)."""
+    if mode == "grf":
+        if not trial.recording.force_plates:
+            raise ModeError(
+                f"{trial.source}: no force plates for mode 'grf'; give --grf FILE or use --mode study"
+            )
+        return inverse_dynamics_grf(body, trial.kinematics, trial.recording.force_plates, smoothing, **kwargs)
+    if mode == "study":
+        return inverse_dynamics_study(body, trial.kinematics, smoothing, **kwargs)
+    raise ModeError(f"mode must be 'grf' or 'study', got {mode!r}")

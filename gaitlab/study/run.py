@@ -1,0 +1,356 @@
+"""The study's experiments end to end (cohort → distances → similarity → **experiments**).
+
+``run_study`` rebuilds "Simulation and analysis of human walking motion": normal walking
+references (real measured cycles when the data folder is there, else the built-in normal
+gait), their angles (the study's Fig. 4) and inverse dynamics, a synthesized cohort of 20
+normal, 20 backpack and 20 limping walks, the 60×60 similarity matrices for angles and torques
+under the gap, Frobenius and DTW distances (its Fig. 5), the validation 60×5 matrices against
+five further synthesized walks (its Fig. 6), and discrimination numbers the study did not give:
+leave-one-out 1-nearest-neighbour accuracy, leave-one-reference-out accuracy, and the mean
+within-class / between-class distance ratio.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitlab.body.anthropometry import build_body
+from gaitlab.synthesis.cohort import Member, NormalReference, reference_from_cycle, synthesize_cohort
+from gaitlab.distances import cdist_dtw, cdist_subspace
+from gaitlab.errors import GaitlabError
+from gaitlab.loads import AntalgicLimp, Backpack, Normal, StiffKnee
+from gaitlab.body.model import GaitModel
+from gaitlab.synthesis.reference import ReferenceGait
+from gaitlab.study.scores import leave_one_group_out_accuracy, loo_1nn_accuracy, within_between_ratio
+from gaitlab.synthesis.walk import synthesize
+
+__all__ = ["METHODS", "SIGNALS", "StudyResult", "normal_references", "run_study", "sequences_of"]
+
+SIGNALS = ("angles", "torques")
+METHODS = ("gap", "frobenius", "dtw")
+
+#: Real normal trials used as references when the data folder is available:
+#: (file, force file, static trial, mass [kg] when the file has none).
+REAL_TRIALS: tuple[tuple[str, str | None, str | None, float | None], ...] = (
+    (
+        "opensim-gait2354/subject01_walk1.trc",
+        "opensim-gait2354/subject01_walk1_grf.mot",
+        "opensim-gait2354/subject01_static.trc",
+        72.6,
+    ),
+    ("bmc/walk1.trc", "bmc/walk1.forces", None, 70.0),
+    ("bmc/walk2.trc", "bmc/walk2.forces", None, 70.0),
+    ("kineticstoolkit/walk.c3d", None, None, None),
+    ("kineticstoolkit/Qualisys.c3d", None, None, 70.0),
+)
+
+Progress = Callable[[str], None]
+
+
+def _quiet(message: str) -> None:
+    pass
+
+
+def normal_references(
+    data_dir: str | os.PathLike[str] | None, progress: Progress = _quiet
+) -> list[NormalReference]:
+    """Normal references: every right stride of the real trials, or the built-in gait offline."""
+    refs: list[NormalReference] = []
+    if data_dir is not None:
+        from gaitlab.kinematics import cut_cycles
+        from gaitlab.dynamics.trial import MEASURED_SMOOTHING, load_trial, subject_body
+
+        base = Path(data_dir)
+        for name, forces, static, mass in REAL_TRIALS:
+            if not (base / name).exists():
+                progress(f"  skipped {name}: not in {base}")
+                continue
+            try:
+                trial = load_trial(
+                    base / name, forces=forces and base / forces, static=static and base / static
+                )
+                body = subject_body(trial, None if trial.recording.metadata.get("subject_mass_kg") else mass)
+                kin = trial.kinematics
+                for a, b in cut_cycles(kin.time_s, kin.events, "right"):
+                    refs.append(
+                        reference_from_cycle(
+                            f"{Path(name).stem} {a}-{b}", body, kin.to_trajectory(a, b), MEASURED_SMOOTHING
+                        )
+                    )
+                progress(
+                    f"  reference cycles from {name}: {sum(r.name.startswith(Path(name).stem) for r in refs)}"
+                )
+            except GaitlabError as exc:  # one bad trial never stops the study
+                progress(f"  skipped {name}: {exc}")
+    if not refs:
+        refs = virtual_subjects(VIRTUAL_SUBJECTS)
+        progress(
+            f"  references: {len(refs)} virtual subjects walking the built-in normal gait (fitted; no measured data folder)"
+        )
+    return refs
+
+
+#: Offline, the normal references are this many virtual subjects.
+VIRTUAL_SUBJECTS = 6
+
+
+def virtual_subjects(n: int, seed: int = 1) -> list[NormalReference]:
+    """``n`` bodies (mass 55-95 kg, stature 1.55-1.90 m) walking the built-in gait at stride
+    times 0.9-1.1 of the fitted one, each with its exact torques — between-subject variation
+    for offline runs; all labelled as built on the fitted gait, not measured."""
+    from gaitlab.synthesis.normal_gait import load_normal_gait
+
+    rng = np.random.default_rng(seed)
+    stride = load_normal_gait().stride_time_s
+    refs = []
+    for k in range(n):
+        mass, height, scale = rng.uniform(55, 95), rng.uniform(1.55, 1.90), rng.uniform(0.9, 1.1)
+        body = build_body(float(mass), float(height))
+        reference = ReferenceGait.from_normal_gait(GaitModel.from_body(body), stride_time_s=stride * scale)
+        refs.append(
+            NormalReference(
+                f"virtual-{k + 1} ({mass:.0f} kg, {height:.2f} m, stride {stride * scale:.2f} s)",
+                body,
+                reference,
+                False,
+            )
+        )
+    return refs
+
+
+def sequences_of(members: list[Member], signal: str) -> list[np.ndarray]:
+    """(T, 11) per member: angles [rad], or torques per body mass [N·m/kg]."""
+    if signal == "angles":
+        return [m.angles_rad for m in members]
+    if signal == "torques":
+        return [m.torques_nm / m.metadata["body_mass_kg"] for m in members]
+    raise GaitlabError(f"signal must be 'angles' or 'torques', got {signal!r}")
+
+
+def distance_matrix(
+    a: list[np.ndarray], b: list[np.ndarray] | None, method: str, order: int = 8
+) -> np.ndarray:
+    """Pairwise distances by ``gap``, ``frobenius``, ``martin`` (subspace angles) or ``dtw``."""
+    if method == "dtw":
+        return cdist_dtw(a, b, band="sakoe_chiba", radius=10.0)
+    return cdist_subspace(a, b, metric=method, order=order)  # type: ignore[arg-type]
+
+
+@dataclass
+class StudyResult:
+    """Matrices, numbers and the files written."""
+
+    references: list[NormalReference]
+    cohort: list[Member]
+    validation: list[Member]
+    matrices: dict[str, np.ndarray] = field(default_factory=dict)
+    numbers: list[dict[str, Any]] = field(default_factory=list)
+    files: dict[str, Path] = field(default_factory=dict)
+    seconds: float = 0.0
+
+
+def _validation_set(ref: NormalReference) -> list[Member]:
+    conditions = [
+        ("normal", Normal()),
+        ("backpack", Backpack(percent_body_weight=15.0)),
+        ("backpack", Backpack(percent_body_weight=25.0)),
+        ("limping", AntalgicLimp(severity=0.6)),
+        ("limping", StiffKnee(severity=0.6)),
+    ]
+    out = []
+    steps = 2 if ref.steps is None else min(2, ref.steps)
+    for k, (label, cond) in enumerate(conditions):
+        walk = synthesize(ref.body, ref.reference, cond, steps=steps)
+        meta = {
+            **dict(walk.metadata),
+            "label": label,
+            "reference_name": ref.name,
+            "body_mass_kg": ref.body.mass_kg,
+        }
+        out.append(
+            Member(
+                label,
+                f"validation-{k + 1}-{label}",
+                ref.name,
+                walk.time_s,
+                walk.stance,
+                walk.angles_rad,
+                walk.torques_nm,
+                meta,
+            )
+        )
+    return out
+
+
+def run_study(
+    out_dir: str | os.PathLike[str],
+    data_dir: str | os.PathLike[str] | None = None,
+    *,
+    seed: int = 0,
+    per_class: int = 20,
+    progress: Progress = _quiet,
+) -> StudyResult:
+    """The whole study into ``out_dir`` (matrices as CSV and PNG, figures, ``report.md``)."""
+    from gaitlab.study.report import write_report
+
+    t0 = time.perf_counter()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    progress("[1/5] normal references")
+    refs = normal_references(data_dir, progress)
+    progress(f"[2/5] synthesizing the cohort: {3 * per_class} walks on {len(refs)} reference(s)")
+    step = max(1, (3 * per_class) // 10)
+
+    def tick(k: int, n: int, name: str) -> None:
+        if k % step == 0 or k == n:
+            progress(f"  {k}/{n} walks ({name})")
+
+    cohort = synthesize_cohort(
+        refs, {"normal": per_class, "backpack": per_class, "limping": per_class}, seed=seed, progress=tick
+    )
+    mass = {r.name: r.body.mass_kg for r in refs}
+    cohort = [
+        Member(
+            m.label,
+            m.name,
+            m.reference,
+            m.time_s,
+            m.stance,
+            m.angles_rad,
+            m.torques_nm,
+            {**dict(m.metadata), "body_mass_kg": mass[m.reference]},
+        )
+        for m in cohort
+    ]
+    validation = _validation_set(refs[0])
+    result = StudyResult(refs, cohort, validation)
+    labels = [m.label for m in cohort]
+    groups = [m.reference for m in cohort]
+    progress("[3/5] distance matrices (angles, torques) x (gap, Frobenius, DTW), 60x60 and 60x5")
+    for signal in SIGNALS:
+        seqs, val = sequences_of(cohort, signal), sequences_of(validation, signal)
+        for method in METHODS:
+            d = distance_matrix(seqs, None, method)
+            v = distance_matrix(seqs, val, method)
+            key = f"{signal}_{method}"
+            result.matrices[key] = d
+            result.matrices[f"validation_{key}"] = v
+            logo = leave_one_group_out_accuracy(d, labels, groups) if len(set(groups)) > 1 else float("nan")
+            result.numbers.append(
+                {
+                    "signal": signal,
+                    "method": method,
+                    "loo_1nn": loo_1nn_accuracy(d, labels),
+                    "leave_one_reference_out": logo,
+                    "within_between": within_between_ratio(d, labels),
+                    "validation_nearest_correct": float(
+                        np.mean(
+                            [labels[i] == validation[int(np.argmin(v[i]))].label for i in range(len(cohort))]
+                        )
+                    ),
+                }
+            )
+            progress(f"  {key}: 1-NN accuracy {result.numbers[-1]['loo_1nn']:.2f}")
+    progress("[4/5] figures")
+    result.files.update(figures_for(result, out))
+    progress("[5/5] report")
+    result.seconds = time.perf_counter() - t0
+    result.files["report"] = write_report(result, out)
+    return result
+
+
+def figures_for(result: StudyResult, out: Path) -> dict[str, Path]:
+    """Matrices (CSV + PNG), the angle figure and the reference torques."""
+    from gaitlab import figures
+    from gaitlab.io.tables import write_matrix_csv
+
+    files: dict[str, Path] = {}
+    names = [m.name for m in result.cohort]
+    val_names = [m.name for m in result.validation]
+    labels = [m.label for m in result.cohort]
+    for key, d in result.matrices.items():
+        cols = val_names if key.startswith("validation_") else names
+        files[f"{key}.csv"] = write_matrix_csv(out / f"{key}.csv", d, names, cols)
+        title = f"{key.replace('_', ' ')}: rows synthesized cohort" + (
+            ", columns synthesized validation walks"
+            if key.startswith("validation_")
+            else " (all synthesized)"
+        )
+        if key.startswith("validation_"):
+            files[f"{key}.png"] = validation_figure(
+                d, labels, [m.name for m in result.validation], out / f"{key}.png", title
+            )
+        else:
+            files[f"{key}.png"] = figures.similarity_matrix(
+                d, labels, out / f"{key}.png", title, sources=["synthesized"] * len(labels)
+            )
+    measured = [r for r in result.references if r.measured]
+    refs = measured or result.references
+    files["angles.png"] = figures.gait_cycle_angles(
+        [_ref_sequence(r) for r in refs],
+        [r.name for r in refs],
+        out / "angles.png",
+        sources=["measured" if r.measured else None for r in refs],
+        title="Joint angles over the gait cycle (the study's Fig. 4)"
+        + ("" if measured else ": the built-in normal gait, fitted to real recordings"),
+    )
+    by_class = {
+        label: [m for m in result.cohort if m.label == label] for label in ("normal", "backpack", "limping")
+    }
+    files["cohort_angles.png"] = figures.gait_cycle_angles(
+        [_member_sequence(ms) for ms in by_class.values()],
+        list(by_class),
+        out / "cohort_angles.png",
+        sources=["synthesized"] * 3,
+        title="Synthesized cohort: angles per class over the gait cycle",
+    )
+    return files
+
+
+def _ref_sequence(ref: NormalReference) -> np.ndarray:
+    """A reference cycle's angles resampled to 101 points over the cycle."""
+    r = ref.reference
+    grid = np.linspace(r.time_s[0], r.time_s[-1], 101)
+    return np.column_stack(
+        [np.interp(grid, r.time_s, r.angles_rad[:, j]) for j in range(r.angles_rad.shape[1])]
+    )
+
+
+def _member_sequence(members: list[Member]) -> np.ndarray:
+    from gaitlab import figures
+
+    return np.concatenate([figures.gait_cycles(m) for m in members])
+
+
+def validation_figure(d: np.ndarray, labels: list[str], columns: list[str], path: Path, title: str) -> Path:
+    """The 60×5 validation matrix: rows grouped by class with boundaries, one column per walk."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    classes = list(dict.fromkeys(labels))
+    order = sorted(range(len(labels)), key=lambda i: classes.index(labels[i]))
+    fig, ax = plt.subplots(figsize=(6, 8), constrained_layout=True)
+    im = ax.imshow(d[order], aspect="auto", cmap="viridis", interpolation="nearest")
+    fig.colorbar(im, ax=ax, label="distance")
+    bounds = np.cumsum([labels.count(c) for c in classes])[:-1]
+    for b in bounds:
+        ax.axhline(b - 0.5, color="w", lw=1.5)
+    centres = np.cumsum([0, *[labels.count(c) for c in classes]])
+    ax.set_yticks([(centres[k] + centres[k + 1] - 1) / 2 for k in range(len(classes))], classes)
+    ax.set_xticks(range(len(columns)), columns, rotation=30, ha="right", fontsize=8)
+    ax.set_title(title, fontsize=9)
+    from gaitlab.figures import save_figure
+
+    try:
+        return save_figure(fig, path)
+    finally:
+        plt.close(fig)

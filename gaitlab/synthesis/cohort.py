@@ -1,0 +1,178 @@
+"""Cohorts of synthesized walking: the study's normal / backpack / limping sets (synthesis → **cohort**).
+
+From normal walking references (real measured cycles, or the built-in normal gait), each
+member is one synthesized walk under a condition whose parameters are drawn from documented
+ranges with a seeded generator. Every member is labelled synthetic and carries its full spec.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from gaitlab.body.anthropometry import Body
+from gaitlab.dynamics.differentiate import Smoothing
+from gaitlab.dynamics.inverse import inverse_dynamics
+from gaitlab.errors import GaitlabError
+from gaitlab.loads import AntalgicLimp, Backpack, Condition, Normal, StiffKnee, ThighLoad
+from gaitlab.body.model import GaitModel
+from gaitlab.synthesis.reference import ReferenceGait
+from gaitlab.synthesis.walk import synthesize
+from gaitlab.synthesis.tracking import Tracking
+from gaitlab.trajectory import Trajectory
+
+__all__ = [
+    "STUDY_CLASSES",
+    "Member",
+    "NormalReference",
+    "draw_condition",
+    "reference_from_cycle",
+    "synthesize_cohort",
+]
+
+#: The study's three classes, 20 sequences each.
+STUDY_CLASSES: dict[str, int] = {"normal": 20, "backpack": 20, "limping": 20}
+
+
+@dataclass(frozen=True)
+class NormalReference:
+    """A normal walking reference and the body its torques belong to."""
+
+    name: str
+    body: Body
+    reference: ReferenceGait
+    measured: bool
+
+    @property
+    def steps(self) -> int | None:
+        """Single-support phases available (None: periodic, unlimited)."""
+        if self.reference.period_s is not None:
+            return None
+        st = self.reference.stance
+        return int(1 + np.count_nonzero(st[1:] != st[:-1]))
+
+
+def reference_from_cycle(name: str, body: Body, cycle: Trajectory, smoothing: Smoothing) -> NormalReference:
+    """A measured gait cycle (heel strike to heel strike) and its study-model torques.
+
+    A heel strike falls between samples, so the cycle's first or last sample may belong to the
+    neighbouring stance phase; such one-sample phases are dropped.
+    """
+    st = cycle.stance
+    start, stop = 0, cycle.n_frames
+    if stop > 2 and st[0] != st[1]:
+        start = 1
+    if stop - start > 2 and st[-1] != st[-2]:
+        stop -= 1
+    if (start, stop) != (0, cycle.n_frames):
+        cycle = Trajectory(
+            cycle.time_s[start:stop], st[start:stop], cycle.angles_rad[start:stop], cycle.metadata
+        )
+    result = inverse_dynamics(GaitModel.from_body(body), cycle, smoothing)
+    return NormalReference(name, body, ReferenceGait.from_inverse_dynamics(result), True)
+
+
+@dataclass(frozen=True)
+class Member:
+    """One synthesized sequence of a cohort.
+
+    Attributes:
+        label: class (``normal``, ``backpack``, ``limping``, ``thigh``).
+        name: unique name, e.g. ``backpack-07``.
+        reference: name of the normal reference it was driven by.
+        time_s, stance, angles_rad, torques_nm: the walk, (T,) and (T, 11).
+        metadata: ``synthetic: True`` and the condition's spec, tracking, reference.
+    """
+
+    label: str
+    name: str
+    reference: str
+    time_s: np.ndarray
+    stance: np.ndarray
+    angles_rad: np.ndarray
+    torques_nm: np.ndarray
+    metadata: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
+
+
+def draw_condition(label: str, rng: np.random.Generator) -> Condition:
+    """A condition of class ``label`` with parameters drawn from their documented ranges.
+
+    normal: no edit; backpack: 10-30 % body weight, lean 0.5-1; limping: half antalgic
+    (severity 0.3-0.9), half stiff knee (severity 0.3-0.8), right side; thigh: 2-8 kg.
+    """
+    if label == "normal":
+        return Normal()
+    if label == "backpack":
+        return Backpack(percent_body_weight=float(rng.uniform(10, 30)), lean=float(rng.uniform(0.5, 1.0)))
+    if label == "limping":
+        if rng.random() < 0.5:
+            return AntalgicLimp(severity=float(rng.uniform(0.3, 0.9)))
+        return StiffKnee(severity=float(rng.uniform(0.3, 0.8)))
+    if label == "thigh":
+        return ThighLoad(mass_kg=float(rng.uniform(2, 8)))
+    raise GaitlabError(f"unknown cohort class {label!r}; classes are normal, backpack, limping, thigh")
+
+
+def synthesize_cohort(
+    references: Sequence[NormalReference],
+    classes: Mapping[str, int] = STUDY_CLASSES,
+    *,
+    seed: int = 0,
+    steps: int = 2,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> list[Member]:
+    """``classes[label]`` members per class, references used in turn, seeded draws.
+
+    Each member also draws its tracking frequency (1.5-3 Hz: people differ in stiffness), so
+    two normal members on the same reference differ. A walk that diverges is redrawn (at most
+    5 times) and the redraw is recorded in its metadata.
+    """
+    if not references:
+        raise GaitlabError("a cohort needs at least one normal reference")
+    rng = np.random.default_rng(seed)
+    members: list[Member] = []
+    total = sum(classes.values())
+    k = 0
+    for label, count in classes.items():
+        for i in range(count):
+            ref = references[(k + i) % len(references)]
+            n_steps = steps if ref.steps is None else min(steps, ref.steps)
+            for attempt in range(6):
+                condition = draw_condition(label, rng)
+                tracking = Tracking.modal(float(rng.uniform(1.5, 3.0)))
+                try:
+                    walk = synthesize(ref.body, ref.reference, condition, steps=n_steps, tracking=tracking)
+                    break
+                except GaitlabError:
+                    if attempt == 5:
+                        raise
+            meta = {
+                **dict(walk.metadata),
+                "label": label,
+                "reference_name": ref.name,
+                "reference_measured": ref.measured,
+                "redraws": attempt,
+            }
+            members.append(
+                Member(
+                    label,
+                    f"{label}-{i + 1:02d}",
+                    ref.name,
+                    walk.time_s,
+                    walk.stance,
+                    walk.angles_rad,
+                    walk.torques_nm,
+                    meta,
+                )
+            )
+            if progress is not None:
+                progress(len(members), total, members[-1].name)
+        k += count
+    return members
