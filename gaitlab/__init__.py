@@ -12,7 +12,11 @@ True
 
 from gaitlab import loads
 from gaitlab.body.anthropometry import LINKS, Body, PointMass, Segment, build_body
+from gaitlab.body.model import GaitModel, StanceModel
+from gaitlab.body.segments import TABLES, SegmentTable, get_table
+from gaitlab.body.urdf import urdf_string, write_urdf
 from gaitlab.dynamics.differentiate import Smoothing, derivatives
+from gaitlab.dynamics.forward import SimulationDiverged
 from gaitlab.dynamics.inverse import (
     InverseDynamics,
     dynamics_terms,
@@ -29,18 +33,14 @@ from gaitlab.errors import (
     ShapeError,
     TrajectoryError,
 )
-from gaitlab.dynamics.forward import SimulationDiverged
 from gaitlab.io import read_angles_csv, write_table_csv
-from gaitlab.joints import JOINTS, STANCES, joint_index
-from gaitlab.body.model import GaitModel, StanceModel
-from gaitlab.synthesis.normal_gait import normal_gait
 from gaitlab.io.recording import Event, ForcePlate, Recording
+from gaitlab.joints import JOINTS, STANCES, joint_index
+from gaitlab.synthesis.normal_gait import normal_gait
 from gaitlab.synthesis.reference import ReferenceGait
-from gaitlab.body.segments import TABLES, SegmentTable, get_table
-from gaitlab.synthesis.walk import Synthesis, synthesize
 from gaitlab.synthesis.tracking import Tracking
+from gaitlab.synthesis.walk import Synthesis, synthesize
 from gaitlab.trajectory import Trajectory
-from gaitlab.body.urdf import urdf_string, write_urdf
 
 __version__ = "0.1.0"
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO, Literal, NamedTuple
 
-from gaitlab.errors import GaitlabError
+from gaitlab.errors import ChecksumError, DataNotFound, DownloadError, UnknownDataset
 
 __all__ = [
     "ChecksumError",
@@ -41,25 +41,6 @@ __all__ = [
 ENV_VAR = "GAITLAB_DATA"
 #: Writes the content at a URL into an open binary file; raises OSError on failure.
 Downloader = Callable[[str, BinaryIO], None]
-
-
-class DataNotFound(GaitlabError, FileNotFoundError):
-    """A registered file is not in the data directory; the message says how to get it."""
-
-
-class UnknownDataset(GaitlabError, KeyError):
-    """A dataset or file name is not in the registry; the message lists the valid names."""
-
-    def __str__(self) -> str:  # KeyError would otherwise repr() the message
-        return str(self.args[0])
-
-
-class ChecksumError(GaitlabError, ValueError):
-    """Downloaded bytes do not match the registered size or SHA-256."""
-
-
-class DownloadError(GaitlabError, OSError):
-    """A download failed (network, HTTP status); the original error is chained."""
 
 
 @dataclass(frozen=True)

@@ -12,16 +12,38 @@ from pathlib import PurePath
 
 __all__ = [
     "AnthropometryError",
+    "ARMAError",
+    "AxesError",
+    "BatchError",
+    "ChecksumError",
+    "DataNotFound",
+    "DownloadError",
+    "DTWError",
+    "EventError",
+    "FigureError",
     "FormatError",
+    "FunctionalError",
     "GaitlabError",
     "GapError",
     "JointNotFound",
+    "LoadError",
     "MarkerNotFound",
+    "MatrixError",
     "ModeError",
     "ModelError",
+    "NotFittedError",
+    "SequenceError",
     "ShapeError",
+    "SimilarityError",
+    "SimulationDiverged",
+    "SubspaceError",
     "TrajectoryError",
+    "TrialTimeout",
+    "TrimError",
     "UnitsError",
+    "UnknownDataset",
+    "ViewerError",
+    "WorkerCrashed",
 ]
 
 
@@ -117,3 +139,111 @@ class UnitsError(GaitlabError, ValueError):
 
 class ModeError(GaitlabError, ValueError):
     """An analysis mode cannot run on this input (e.g. force-plate mode without plates)."""
+
+
+# --- Data in and kinematics --------------------------------------------------------------------
+
+
+class AxesError(GaitlabError, ValueError):
+    """The vertical or forward direction can neither be detected nor was given."""
+
+
+class TrimError(GaitlabError, ValueError):
+    """No stretch of the trial has every required marker seen with only short gaps."""
+
+
+class EventError(GaitlabError, ValueError):
+    """Gait events cannot be found or do not fit the frames they should label."""
+
+
+class FunctionalError(GaitlabError, ValueError):
+    """A functional joint centre or cluster axis cannot be found (too few frames seen)."""
+
+
+# --- Dynamics, loads and synthesis -------------------------------------------------------------
+
+
+class SimulationDiverged(GaitlabError, RuntimeError):
+    """A simulation left the physically meaningful range; says when and why."""
+
+    def __init__(self, time_s: float, reason: str) -> None:
+        self.time_s = float(time_s)
+        self.reason = reason
+        super().__init__(f"simulation diverged at t = {time_s:.4f} s: {reason}")
+
+
+class LoadError(GaitlabError, ValueError):
+    """A load or condition parameter is out of range."""
+
+
+# --- Discrimination ----------------------------------------------------------------------------
+
+
+class SequenceError(GaitlabError, ValueError):
+    """A sequence holds values that cannot be compared (NaN or infinite samples, empty sets)."""
+
+
+class ARMAError(GaitlabError, ValueError):
+    """A linear dynamical system cannot be identified from the given sequence or parameters."""
+
+
+class NotFittedError(ARMAError, AttributeError):
+    """A fitted attribute was read before :meth:`LinearDynamicalSystem.fit`."""
+
+
+class SubspaceError(GaitlabError, ValueError):
+    """A model cannot be compared by subspace angles (unstable, wrong shapes, mixed outputs)."""
+
+
+class DTWError(GaitlabError, ValueError):
+    """Invalid DTW options, or a band that leaves no warping path between two sequences."""
+
+
+class SimilarityError(GaitlabError, ValueError):
+    """A distance matrix, its labels or its groups cannot be evaluated."""
+
+
+# --- On top: figures, viewer, batch, datasets --------------------------------------------------
+
+
+class FigureError(GaitlabError, ValueError):
+    """A figure's arguments do not fit together (signal, sources, file type)."""
+
+
+class ViewerError(GaitlabError, RuntimeError):
+    """meshcat is missing, its server did not answer, or a walk cannot be drawn."""
+
+
+class BatchError(GaitlabError, RuntimeError):
+    """A batch cannot start (folder, parameters, Dask missing or unreachable), or a worker died."""
+
+
+class WorkerCrashed(BatchError):
+    """The worker process running a trial died (a crash in native code, e.g. a C3D reader)."""
+
+
+class TrialTimeout(BatchError):
+    """A trial ran longer than ``trial_timeout_s``; its worker was stopped."""
+
+
+class MatrixError(GaitlabError, ValueError):
+    """A distance-matrix request is malformed (method, signal, block size)."""
+
+
+class DataNotFound(GaitlabError, FileNotFoundError):
+    """A registered file is not in the data directory; the message says how to get it."""
+
+
+class UnknownDataset(GaitlabError, KeyError):
+    """A dataset or file name is not in the registry; the message lists the valid names."""
+
+    def __str__(self) -> str:  # KeyError would otherwise repr() the message
+        return str(self.args[0])
+
+
+class ChecksumError(GaitlabError, ValueError):
+    """Downloaded bytes do not match the registered size or SHA-256."""
+
+
+class DownloadError(GaitlabError, OSError):
+    """A download failed (network, HTTP status); the original error is chained."""

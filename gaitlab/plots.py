@@ -12,16 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from gaitlab.errors import GaitlabError
+from gaitlab.errors import FigureError
 from gaitlab.joints import JOINTS
 
 __all__ = ["FigureError", "plot_comparison", "plot_series", "save_figure"]
 
 _STANCE_COLOUR = {"right": "#d8e6f5", "left": "#f7e3d0"}
-
-
-class FigureError(GaitlabError, ValueError):
-    """A figure's arguments do not fit together (signal, sources, file type)."""
 
 
 def save_figure(fig: Any, path: str | os.PathLike[str]) -> Path:

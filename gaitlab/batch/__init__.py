@@ -30,16 +30,16 @@ The modules, in the order the data flows through them:
 * :mod:`~gaitlab.batch.records`: ``summary.csv`` (:class:`TrialResult`, :class:`BatchSummary`)
   and ``manifest.json``; :mod:`~gaitlab.batch.progress`: the progress bar.
 * :mod:`~gaitlab.batch.run`: :func:`run_batch`, which drives them all; the errors are in
-  :mod:`~gaitlab.batch._errors`.
+  :mod:`gaitlab.errors` (BatchError, WorkerCrashed, TrialTimeout).
 """
 
-from gaitlab.batch._errors import BatchError, TrialTimeout, WorkerCrashed
 from gaitlab.batch.discovery import TrialInputs, discover_trials, file_sha256
 from gaitlab.batch.outputs import OUTPUT_FILES
 from gaitlab.batch.progress import _Progress as _Progress  # private; the tests use it
 from gaitlab.batch.records import BatchSummary, TrialResult
 from gaitlab.batch.run import run_batch
 from gaitlab.batch.trial import TrialOutcome, TrialParameters, compute_trial, process_trial
+from gaitlab.errors import BatchError, TrialTimeout, WorkerCrashed
 
 __all__ = [
     "OUTPUT_FILES",

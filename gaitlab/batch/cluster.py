@@ -17,9 +17,9 @@ import time
 from collections.abc import Iterable
 from typing import Any
 
-from gaitlab.batch._errors import BatchError, TrialTimeout, WorkerCrashed
 from gaitlab.batch.discovery import TrialInputs
 from gaitlab.batch.trial import TrialOutcome, TrialParameters, _Job, _Report, process_trial
+from gaitlab.errors import BatchError, TrialTimeout, WorkerCrashed
 
 
 def _distributed(scheduler: str) -> Any:

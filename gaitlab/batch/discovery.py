@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from gaitlab.batch._errors import BatchError
+from gaitlab.errors import BatchError
 
 _EXTENSIONS = (".c3d", ".trc", ".csv")
 _FORCE_SUFFIXES = ("_grf.mot", ".forces", "_grf.forces")

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from gaitlab.distances import as_sequence, cdist_dtw, cdist_subspace, fit_bases
-from gaitlab.errors import GaitlabError
+from gaitlab.errors import MatrixError
 
 __all__ = [
     "CYCLE_DTW",
@@ -62,10 +62,6 @@ CYCLE_POINTS = 101
 #: DTW options of the cycle matrices, those of the study (:func:`gaitlab.study.run.distance_matrix`).
 CYCLE_DTW: dict[str, Any] = {"band": "sakoe_chiba", "radius": 10.0}
 _DTW_OPTIONS = ("band", "radius", "max_slope", "local")
-
-
-class MatrixError(GaitlabError, ValueError):
-    """A distance-matrix request is malformed (method, signal, block size)."""
 
 
 def parse_spec(spec: str) -> tuple[str, str]:

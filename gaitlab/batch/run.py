@@ -18,7 +18,6 @@ from typing import Any, Literal
 
 from gaitlab.batch import matrix as batch_matrix
 from gaitlab.batch.cluster import _connect, _distributed, _run_dask
-from gaitlab.batch._errors import BatchError
 from gaitlab.batch.discovery import _EXTENSIONS, discover_trials, file_sha256
 from gaitlab.batch.outputs import _commit, _done_record, _write_json
 from gaitlab.batch.progress import _Progress
@@ -26,7 +25,7 @@ from gaitlab.batch.records import BatchSummary, TrialResult, _manifest, _write_s
 from gaitlab.batch.trial import TrialOutcome, TrialParameters, _facts, _Job, process_trial
 from gaitlab.batch.workers import _run_local
 from gaitlab.body.anthropometry import build_body
-from gaitlab.errors import AnthropometryError
+from gaitlab.errors import AnthropometryError, BatchError
 
 
 def _printable(text: str) -> str:

@@ -26,13 +26,13 @@ import numpy as np
 import gaitlab
 from gaitlab.batch.discovery import _SUBJECT, TrialInputs
 from gaitlab.body.anthropometry import Body, build_body
+from gaitlab.body.model import GaitModel
 from gaitlab.dynamics.inverse import inverse_dynamics
+from gaitlab.dynamics.trial import MEASURED_SMOOTHING, Trial, load_trial, subject_body, trial_inverse_dynamics
 from gaitlab.errors import AnthropometryError, FormatError, GaitlabError
 from gaitlab.io import read_angles_csv, write_table_csv
-from gaitlab.kinematics import cut_cycles
-from gaitlab.body.model import GaitModel
-from gaitlab.dynamics.trial import MEASURED_SMOOTHING, Trial, load_trial, subject_body, trial_inverse_dynamics
 from gaitlab.io.recording import Event
+from gaitlab.kinematics import cut_cycles
 
 _LAYOUT = 1  # version of the output layout, part of every trial's fingerprint
 

@@ -20,9 +20,9 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from gaitlab.batch._errors import BatchError, TrialTimeout, WorkerCrashed
 from gaitlab.batch.discovery import TrialInputs
 from gaitlab.batch.trial import TrialOutcome, TrialParameters, _Job, _Report, process_trial
+from gaitlab.errors import BatchError, TrialTimeout, WorkerCrashed
 
 
 def _guarded(

@@ -11,8 +11,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 
-from gaitlab.errors import AnthropometryError
 from gaitlab.body.segments import SegmentTable, get_table
+from gaitlab.errors import AnthropometryError
 
 __all__ = ["LINKS", "Body", "PointMass", "Segment", "build_body", "segment_kind", "with_segment_lengths"]
 

@@ -21,10 +21,16 @@ import numpy as np
 import pinocchio as pin
 
 from gaitlab.body.anthropometry import Body, build_body
-from gaitlab.body.chain import ROOT_TRANSLATIONS, ChainSpec, floating_chain, stance_chain, with_translating_root
+from gaitlab.body.chain import (
+    ROOT_TRANSLATIONS,
+    ChainSpec,
+    floating_chain,
+    stance_chain,
+    with_translating_root,
+)
+from gaitlab.body.urdf import chain_to_urdf_string
 from gaitlab.errors import ModelError, ShapeError
 from gaitlab.joints import BODY_JOINTS, JOINTS, STANCES, Stance
-from gaitlab.body.urdf import chain_to_urdf_string
 
 __all__ = [
     "FLOATING_COORDINATES",

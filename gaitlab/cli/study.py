@@ -78,8 +78,8 @@ def add_compare(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
 
 
 def cmd_compare(a: argparse.Namespace) -> int:
-    from gaitlab.study.run import distance_matrix
     from gaitlab.io.tables import read_table_csv, write_matrix_csv
+    from gaitlab.study.run import distance_matrix
 
     sequences, names = [], []
     for path in a.sequences:

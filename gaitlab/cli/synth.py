@@ -105,8 +105,8 @@ def _condition(a: argparse.Namespace) -> Condition:
 
 def cmd_synth(a: argparse.Namespace) -> int:
     from gaitlab.synthesis.reference import ReferenceGait
-    from gaitlab.synthesis.walk import synthesize
     from gaitlab.synthesis.tracking import Tracking
+    from gaitlab.synthesis.walk import synthesize
 
     t0 = time.perf_counter()
     body = body_from(a)

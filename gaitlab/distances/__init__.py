@@ -9,9 +9,9 @@
 Sequences are (T, d) arrays, time first; a set is a list of them (:func:`as_sequence_set`).
 """
 
-from gaitlab.distances.sequences import SequenceError, as_sequence, as_sequence_set
 from gaitlab.distances.cdist import cdist_dtw, cdist_subspace, fit_bases
 from gaitlab.distances.dtw import BANDS, DTWAlignment, DTWError, band_mask, dtw, dtw_path
+from gaitlab.distances.sequences import SequenceError, as_sequence, as_sequence_set
 from gaitlab.distances.subspace import (
     METRICS,
     SubspaceBasis,

@@ -47,7 +47,7 @@ import numpy as np
 import scipy.linalg
 
 from gaitlab.distances.sequences import as_sequence
-from gaitlab.errors import GaitlabError
+from gaitlab.errors import ARMAError, NotFittedError
 
 __all__ = ["PARAMETERS", "ARMAError", "LinearDynamicalSystem", "NotFittedError"]
 
@@ -55,14 +55,6 @@ __all__ = ["PARAMETERS", "ARMAError", "LinearDynamicalSystem", "NotFittedError"]
 PARAMETERS: tuple[str, ...] = ("order", "energy", "max_radius", "noise_floor")
 #: Relative singular-value threshold below which a direction of the data counts as empty.
 _RANK_RTOL = 1e-10
-
-
-class ARMAError(GaitlabError, ValueError):
-    """A linear dynamical system cannot be identified from the given sequence or parameters."""
-
-
-class NotFittedError(ARMAError, AttributeError):
-    """A fitted attribute was read before :meth:`LinearDynamicalSystem.fit`."""
 
 
 class LinearDynamicalSystem:

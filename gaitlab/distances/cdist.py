@@ -26,8 +26,8 @@ from typing import Any, Literal
 import numpy as np
 
 from gaitlab.distances import dtw_backend, gramians
-from gaitlab.distances.sequences import as_sequence, as_sequence_set
 from gaitlab.distances.dtw import Band, band_rows, no_path_error, options
+from gaitlab.distances.sequences import as_sequence, as_sequence_set
 from gaitlab.distances.subspace import (
     Metric,
     SubspaceBasis,

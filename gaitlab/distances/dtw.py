@@ -40,7 +40,7 @@ import numpy as np
 
 from gaitlab.distances import dtw_backend
 from gaitlab.distances.sequences import as_sequence
-from gaitlab.errors import GaitlabError, ShapeError
+from gaitlab.errors import DTWError, ShapeError
 
 __all__ = ["BANDS", "DTWAlignment", "DTWError", "band_mask", "dtw", "dtw_path"]
 
@@ -48,10 +48,6 @@ Band = Literal["sakoe_chiba", "itakura"]
 #: Temporal constraints; ``band=None`` leaves every cell admissible.
 BANDS: tuple[str, ...] = ("sakoe_chiba", "itakura")
 _LOCAL = ("sqeuclidean", "euclidean")
-
-
-class DTWError(GaitlabError, ValueError):
-    """Invalid DTW options, or a band that leaves no warping path between two sequences."""
 
 
 @dataclass(frozen=True)

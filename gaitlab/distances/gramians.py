@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg
 
-from gaitlab.errors import GaitlabError
+from gaitlab.errors import SubspaceError
 
 if TYPE_CHECKING:
     from gaitlab.distances.subspace import SubspaceBasis
@@ -35,10 +35,6 @@ __all__ = [
     "stein_blocks",
     "whitened_schur",
 ]
-
-
-class SubspaceError(GaitlabError, ValueError):
-    """A model cannot be compared by subspace angles (unstable, wrong shapes, mixed outputs)."""
 
 
 #: Relative jitter added to a numerically singular Gramian (a pole of one model on a zero of the other).

@@ -18,13 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from gaitlab.errors import GaitlabError, ShapeError
+from gaitlab.errors import SequenceError, ShapeError
 
 __all__ = ["SequenceError", "as_sequence", "as_sequence_set"]
-
-
-class SequenceError(GaitlabError, ValueError):
-    """A sequence holds values that cannot be compared (NaN or infinite samples, empty sets)."""
 
 
 def as_sequence(values: Any, name: str = "sequence", d: int | None = None) -> np.ndarray:

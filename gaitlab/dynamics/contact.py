@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from gaitlab.errors import ModelError
 from gaitlab.body.model import ChainModel
+from gaitlab.errors import ModelError
 
 __all__ = ["PointForce", "external_forces"]
 

@@ -21,10 +21,10 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
-from gaitlab.dynamics.inverse import dynamics_terms
-from gaitlab.errors import GaitlabError
-from gaitlab.joints import N_JOINTS
 from gaitlab.body.model import StanceModel
+from gaitlab.dynamics.inverse import dynamics_terms
+from gaitlab.errors import GaitlabError, SimulationDiverged
+from gaitlab.joints import N_JOINTS
 
 __all__ = [
     "IntegrationResult",
@@ -35,15 +35,6 @@ __all__ = [
 ]
 
 TorqueFn = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
-
-
-class SimulationDiverged(GaitlabError, RuntimeError):
-    """A simulation left the physically meaningful range; says when and why."""
-
-    def __init__(self, time_s: float, reason: str) -> None:
-        self.time_s = float(time_s)
-        self.reason = reason
-        super().__init__(f"simulation diverged at t = {time_s:.4f} s: {reason}")
 
 
 def accelerations(

@@ -17,10 +17,10 @@ from typing import Any, Literal
 import numpy as np
 import pinocchio as pin
 
+from gaitlab.body.model import ChainModel, GaitModel, StanceModel
 from gaitlab.dynamics.differentiate import DEFAULT_SMOOTHING, Smoothing, derivatives
 from gaitlab.errors import GaitlabError, ShapeError
 from gaitlab.joints import N_JOINTS, STANCES, joint_index
-from gaitlab.body.model import ChainModel, GaitModel, StanceModel
 from gaitlab.trajectory import Trajectory, from_trunk_pitch, to_trunk_pitch
 
 __all__ = [

@@ -29,13 +29,13 @@ import pinocchio as pin
 from scipy import signal
 
 from gaitlab.body.anthropometry import LINKS, Body, with_segment_lengths
+from gaitlab.body.model import StanceModel, floating_model
 from gaitlab.dynamics.contact import PointForce, external_forces
 from gaitlab.dynamics.differentiate import DEFAULT_SMOOTHING, Smoothing, derivatives
 from gaitlab.dynamics.inverse import rnea_frames
 from gaitlab.errors import ModeError
-from gaitlab.joints import JOINTS, N_JOINTS, STANCES
-from gaitlab.body.model import StanceModel, floating_model
 from gaitlab.io.recording import ForcePlate
+from gaitlab.joints import JOINTS, N_JOINTS, STANCES
 
 __all__ = [
     "MeasuredInverseDynamics",

@@ -15,13 +15,13 @@ import numpy as np
 
 from gaitlab.body.anthropometry import Body, build_body
 from gaitlab.dynamics.differentiate import Smoothing
+from gaitlab.dynamics.measured import MeasuredInverseDynamics, inverse_dynamics_grf, inverse_dynamics_study
 from gaitlab.errors import AnthropometryError, ModeError
+from gaitlab.io.read import read_recording
+from gaitlab.io.recording import Recording
+from gaitlab.kinematics import SagittalKinematics, detect_marker_set, sagittal_kinematics
 from gaitlab.kinematics.axes import align
 from gaitlab.kinematics.gaps import GapReport, fill_gaps
-from gaitlab.io.read import read_recording
-from gaitlab.kinematics import SagittalKinematics, detect_marker_set, sagittal_kinematics
-from gaitlab.dynamics.measured import MeasuredInverseDynamics, inverse_dynamics_grf, inverse_dynamics_study
-from gaitlab.io.recording import Recording
 
 __all__ = ["MEASURED_SMOOTHING", "Trial", "load_trial", "subject_body", "trial_inverse_dynamics"]
 

@@ -35,6 +35,7 @@ import numpy as np
 from gaitlab.errors import FormatError, UnitsError
 from gaitlab.io.c3d_layout import check_layout as _check_layout
 from gaitlab.io.forces import cop_and_free_moment
+from gaitlab.io.recording import Event, ForcePlate, Recording
 from gaitlab.io.units import (
     check_length_units,
     detect_length_unit,
@@ -43,7 +44,6 @@ from gaitlab.io.units import (
     normalise_length_unit,
     reader,
 )
-from gaitlab.io.recording import Event, ForcePlate, Recording
 
 __all__ = ["read_c3d"]
 

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitlab.errors import FormatError
+from gaitlab.io.recording import Recording
 from gaitlab.io.units import (
     check_length_units,
     detect_length_unit,
@@ -35,7 +36,6 @@ from gaitlab.io.units import (
     reader,
     snap_uniform_time,
 )
-from gaitlab.io.recording import Recording
 
 __all__ = ["read_trc"]
 

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitlab.errors import FormatError, UnitsError
+from gaitlab.io.recording import Recording
 from gaitlab.io.units import (
     PLAUSIBLE_SPAN_M,
     body_span_m,
@@ -38,7 +39,6 @@ from gaitlab.io.units import (
     reader,
     snap_uniform_time,
 )
-from gaitlab.io.recording import Recording
 
 __all__ = ["read_video_csv", "read_winter_table"]
 

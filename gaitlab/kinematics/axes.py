@@ -34,7 +34,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from gaitlab.errors import GaitlabError, ShapeError
+from gaitlab.errors import AxesError, ShapeError
 from gaitlab.io.recording import ForcePlate, Recording
 
 __all__ = ["AxesError", "align", "sagittal"]
@@ -56,10 +56,6 @@ _MIN_FOOT_M = 0.05  # a heel → toe vector shorter than this says nothing
 _MIN_HEIGHT_M = 0.2  # upper markers must sit this far above the feet
 _MIN_LOAD_N = 20.0  # below this a plate is unloaded (noise)
 _PLANE_AGREES_DEG = 20.0  # a floor plane must be this close to the mean force
-
-
-class AxesError(GaitlabError, ValueError):
-    """The vertical or forward direction can neither be detected nor was given."""
 
 
 def align(

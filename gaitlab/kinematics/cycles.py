@@ -20,9 +20,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from gaitlab.errors import ShapeError
+from gaitlab.io.recording import Event
 from gaitlab.joints import STANCES
 from gaitlab.kinematics.events import EventError
-from gaitlab.io.recording import Event
 
 __all__ = ["cut_cycles", "time_normalise"]
 

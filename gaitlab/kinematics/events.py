@@ -27,10 +27,10 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.signal import find_peaks
 
-from gaitlab.errors import GaitlabError
+from gaitlab.errors import EventError
+from gaitlab.io.recording import Event, ForcePlate, Recording
 from gaitlab.joints import STANCES, Stance, other_side
 from gaitlab.kinematics.markersets import MarkerSet, detect_marker_set
-from gaitlab.io.recording import Event, ForcePlate, Recording
 
 __all__ = [
     "EventError",
@@ -44,10 +44,6 @@ __all__ = [
 _METHODS = ("auto", "force_plates", "file", "kinematic")
 _LOADING_S = 0.05
 _SIDES: dict[Stance, str] = {"right": "R", "left": "L"}
-
-
-class EventError(GaitlabError, ValueError):
-    """Gait events cannot be found or do not fit the frames they should label."""
 
 
 def _crossing(t: np.ndarray, f: np.ndarray, i: int, level: float) -> float:

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitlab.arrays import frozen_copy
-from gaitlab.errors import GaitlabError, ShapeError
+from gaitlab.errors import FunctionalError, ShapeError
 from gaitlab.kinematics.calibration import rigid_fit
 from gaitlab.kinematics.pitches import pitch_forward
 
@@ -60,10 +60,6 @@ __all__ = [
 #: at the clusters' centroids (docs/kinematics.md, "Functional joint centres") [rad].
 MIN_ROTATION_RAD = 0.02
 _MIN_FRAMES = 10
-
-
-class FunctionalError(GaitlabError, ValueError):
-    """A functional joint centre or cluster axis cannot be found (too few frames seen)."""
 
 
 @dataclass(frozen=True)

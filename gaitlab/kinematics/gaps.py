@@ -21,14 +21,10 @@ from typing import cast
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from gaitlab.errors import GaitlabError, GapError
+from gaitlab.errors import GaitlabError, GapError, TrimError
 from gaitlab.io.recording import ForcePlate, Recording
 
 __all__ = ["Gap", "GapReport", "TrimError", "fill_gaps"]
-
-
-class TrimError(GaitlabError, ValueError):
-    """No stretch of the trial has every required marker seen with only short gaps."""
 
 
 @dataclass(frozen=True)

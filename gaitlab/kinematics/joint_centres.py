@@ -32,6 +32,8 @@ from types import MappingProxyType
 
 import numpy as np
 
+from gaitlab.body.segments import get_table
+from gaitlab.io.recording import Recording
 from gaitlab.kinematics.calibration import carry_points, static_pose
 from gaitlab.kinematics.functional import (
     ClusterMotion,
@@ -41,8 +43,6 @@ from gaitlab.kinematics.functional import (
     score_centre,
 )
 from gaitlab.kinematics.markersets import MarkerSet
-from gaitlab.io.recording import Recording
-from gaitlab.body.segments import get_table
 
 __all__ = ["JointCentres", "harrington_hip_centres", "joint_centres"]
 

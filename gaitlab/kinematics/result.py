@@ -16,8 +16,8 @@ import numpy as np
 
 from gaitlab.arrays import frozen_copy
 from gaitlab.errors import ShapeError
-from gaitlab.joints import N_JOINTS, joint_index
 from gaitlab.io.recording import Event
+from gaitlab.joints import N_JOINTS, joint_index
 from gaitlab.trajectory import Trajectory
 
 __all__ = ["SagittalKinematics"]

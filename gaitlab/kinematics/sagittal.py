@@ -33,6 +33,7 @@ import numpy as np
 
 from gaitlab.body.anthropometry import LINKS
 from gaitlab.errors import ShapeError, TrajectoryError
+from gaitlab.io.recording import Event, Recording
 from gaitlab.joints import JOINTS, N_JOINTS, STANCES
 from gaitlab.kinematics.events import detect_events, stance_from_events
 from gaitlab.kinematics.functional import cluster_motion, cluster_pitch
@@ -41,7 +42,6 @@ from gaitlab.kinematics.markersets import MarkerSet, detect_marker_set
 from gaitlab.kinematics.pitches import foot_geometry, midstance_frames, pitch_down, pitch_forward, pitch_up
 from gaitlab.kinematics.result import SagittalKinematics
 from gaitlab.kinematics.symmetry import one_sided_kinematics
-from gaitlab.io.recording import Event, Recording
 
 __all__ = ["SagittalKinematics", "sagittal_kinematics"]
 

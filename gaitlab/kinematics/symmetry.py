@@ -39,12 +39,12 @@ import numpy as np
 
 from gaitlab.body.anthropometry import LINKS
 from gaitlab.errors import TrajectoryError
+from gaitlab.io.recording import Event, Recording
 from gaitlab.joints import JOINTS, N_JOINTS, other_side
 from gaitlab.kinematics.events import EventError, detect_events, stance_from_events
 from gaitlab.kinematics.markersets import MarkerSet
 from gaitlab.kinematics.pitches import foot_geometry, pitch_down, pitch_forward, pitch_up, rotate
 from gaitlab.kinematics.result import SagittalKinematics
-from gaitlab.io.recording import Event, Recording
 
 __all__ = ["half_stride_shift", "one_sided_kinematics"]
 

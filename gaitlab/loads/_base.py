@@ -21,13 +21,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from gaitlab.body.anthropometry import Body
-from gaitlab.errors import GaitlabError
+from gaitlab.errors import LoadError
 
 __all__ = ["Condition", "LoadError", "Normal"]
-
-
-class LoadError(GaitlabError, ValueError):
-    """A load or condition parameter is out of range."""
 
 
 @dataclass(frozen=True)

@@ -22,13 +22,13 @@ from typing import Any
 import numpy as np
 
 from gaitlab.body.anthropometry import build_body
-from gaitlab.synthesis.cohort import Member, NormalReference, reference_from_cycle, synthesize_cohort
+from gaitlab.body.model import GaitModel
 from gaitlab.distances import cdist_dtw, cdist_subspace
 from gaitlab.errors import GaitlabError
 from gaitlab.loads import AntalgicLimp, Backpack, Normal, StiffKnee
-from gaitlab.body.model import GaitModel
-from gaitlab.synthesis.reference import ReferenceGait
 from gaitlab.study.scores import leave_one_group_out_accuracy, loo_1nn_accuracy, within_between_ratio
+from gaitlab.synthesis.cohort import Member, NormalReference, reference_from_cycle, synthesize_cohort
+from gaitlab.synthesis.reference import ReferenceGait
 from gaitlab.synthesis.walk import synthesize
 
 __all__ = ["METHODS", "SIGNALS", "StudyResult", "normal_references", "run_study", "sequences_of"]
@@ -64,8 +64,8 @@ def normal_references(
     """Normal references: every right stride of the real trials, or the built-in gait offline."""
     refs: list[NormalReference] = []
     if data_dir is not None:
-        from gaitlab.kinematics import cut_cycles
         from gaitlab.dynamics.trial import MEASURED_SMOOTHING, load_trial, subject_body
+        from gaitlab.kinematics import cut_cycles
 
         base = Path(data_dir)
         for name, forces, static, mass in REAL_TRIALS:

@@ -32,13 +32,9 @@ from typing import Any
 
 import numpy as np
 
-from gaitlab.errors import GaitlabError, ShapeError
+from gaitlab.errors import ShapeError, SimilarityError
 
 __all__ = ["SimilarityError", "leave_one_group_out_accuracy", "loo_1nn_accuracy", "within_between_ratio"]
-
-
-class SimilarityError(GaitlabError, ValueError):
-    """A distance matrix, its labels or its groups cannot be evaluated."""
 
 
 def _check(distances: Any, labels: Any, name: str = "labels") -> tuple[np.ndarray, np.ndarray]:

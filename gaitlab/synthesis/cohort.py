@@ -15,14 +15,14 @@ from typing import Any
 import numpy as np
 
 from gaitlab.body.anthropometry import Body
+from gaitlab.body.model import GaitModel
 from gaitlab.dynamics.differentiate import Smoothing
 from gaitlab.dynamics.inverse import inverse_dynamics
 from gaitlab.errors import GaitlabError
 from gaitlab.loads import AntalgicLimp, Backpack, Condition, Normal, StiffKnee, ThighLoad
-from gaitlab.body.model import GaitModel
 from gaitlab.synthesis.reference import ReferenceGait
-from gaitlab.synthesis.walk import synthesize
 from gaitlab.synthesis.tracking import Tracking
+from gaitlab.synthesis.walk import synthesize
 from gaitlab.trajectory import Trajectory
 
 __all__ = [

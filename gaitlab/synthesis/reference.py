@@ -17,10 +17,10 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from gaitlab.arrays import frozen_copy
+from gaitlab.body.model import GaitModel
 from gaitlab.dynamics.inverse import InverseDynamics, rnea_frames
 from gaitlab.errors import GaitlabError
 from gaitlab.joints import BODY_JOINTS, STANCES, Stance
-from gaitlab.body.model import GaitModel
 from gaitlab.synthesis.normal_gait import load_normal_gait
 from gaitlab.trajectory import from_trunk_pitch, to_trunk_pitch
 

@@ -14,8 +14,8 @@ from functools import lru_cache
 import numpy as np
 
 from gaitlab.body.anthropometry import Body
-from gaitlab.joints import N_JOINTS, Stance, other_side
 from gaitlab.body.model import GaitModel, StanceModel
+from gaitlab.joints import N_JOINTS, Stance, other_side
 from gaitlab.trajectory import from_trunk_pitch, to_trunk_pitch
 
 __all__ = ["foot_local_points", "foot_points", "switch_stance", "world_link_positions"]

@@ -22,15 +22,15 @@ import numpy as np
 
 from gaitlab.arrays import frozen_copy
 from gaitlab.body.anthropometry import Body
+from gaitlab.body.model import GaitModel
 from gaitlab.errors import GaitlabError
 from gaitlab.joints import Stance
 from gaitlab.loads import Condition, Normal
-from gaitlab.body.model import GaitModel
 from gaitlab.synthesis.reference import ReferenceGait
+from gaitlab.synthesis.stance_switch import foot_local_points, foot_points, switch_stance
 from gaitlab.synthesis.stepping import HIP_HEIGHT_FRACTION, HeelStrike, integrate_phase
 from gaitlab.synthesis.tracking import DEFAULT_TRACKING, Tracking
 from gaitlab.trajectory import Trajectory, from_trunk_pitch
-from gaitlab.synthesis.stance_switch import foot_local_points, foot_points, switch_stance
 
 __all__ = ["DEFAULT_TRACKING", "Synthesis", "Tracking", "synthesize"]
 

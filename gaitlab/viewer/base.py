@@ -11,11 +11,7 @@ import warnings
 from functools import cache
 from typing import Any
 
-from gaitlab.errors import GaitlabError
-
-
-class ViewerError(GaitlabError, RuntimeError):
-    """meshcat is missing, its server did not answer, or a walk cannot be drawn."""
+from gaitlab.errors import ViewerError
 
 
 @cache

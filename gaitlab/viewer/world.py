@@ -18,13 +18,13 @@ import numpy as np
 
 import gaitlab.loads as loads
 from gaitlab.body.anthropometry import LINKS, Body, build_body, segment_kind
+from gaitlab.body.model import GaitModel
 from gaitlab.errors import ShapeError, TrajectoryError
 from gaitlab.joints import N_JOINTS, STANCES
-from gaitlab.body.model import GaitModel
+from gaitlab.synthesis.stance_switch import foot_points
 from gaitlab.synthesis.walk import Synthesis
 from gaitlab.trajectory import Trajectory
 from gaitlab.viewer.base import ViewerError
-from gaitlab.synthesis.stance_switch import foot_points
 
 #: Segment kind → the joint at its anatomical proximal end.
 _PROXIMAL_JOINT = {

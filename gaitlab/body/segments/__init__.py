@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from gaitlab.errors import AnthropometryError
 from gaitlab.body.segments._base import SEGMENT_KINDS, SegmentRow, SegmentTable, combine_rows
 from gaitlab.body.segments.deleva import DELEVA_FEMALE, DELEVA_MALE
 from gaitlab.body.segments.paper import PAPER
 from gaitlab.body.segments.winter import WINTER
+from gaitlab.errors import AnthropometryError
 
 __all__ = ["SEGMENT_KINDS", "TABLES", "SegmentRow", "SegmentTable", "combine_rows", "get_table"]
 
