@@ -39,6 +39,7 @@ import numpy as np
 
 from gaitlab.distances import as_sequence, cdist_dtw, cdist_subspace, fit_bases
 from gaitlab.errors import MatrixError
+from gaitlab.study.settings import ALL_METHODS, ARMA_ORDER, DTW_OPTIONS, SIGNALS
 
 __all__ = [
     "CYCLE_DTW",
@@ -54,13 +55,11 @@ __all__ = [
 ]
 
 #: Distances a matrix can hold: DTW, or a subspace-angle metric between fitted ARMA models.
-METHODS = ("dtw", "gap", "frobenius", "martin")
-#: Signals of a batch trial that cycles are cut from.
-SIGNALS = ("angles", "torques")
+METHODS = ALL_METHODS
 #: Samples per gait cycle in :func:`cycle_sequences` (0, 1, ..., 100 % of the cycle).
 CYCLE_POINTS = 101
-#: DTW options of the cycle matrices, those of the study (:func:`gaitlab.study.run.distance_matrix`).
-CYCLE_DTW: dict[str, Any] = {"band": "sakoe_chiba", "radius": 10.0}
+#: DTW options of the cycle matrices: the study's (:data:`gaitlab.study.settings.DTW_OPTIONS`).
+CYCLE_DTW: dict[str, Any] = DTW_OPTIONS
 _DTW_OPTIONS = ("band", "radius", "max_slope", "local")
 
 
@@ -113,7 +112,7 @@ def blockwise_matrix(
     block_size: int = 256,
     n_jobs: int | None = None,
     progress: bool = False,
-    order: int = 8,
+    order: int = ARMA_ORDER,
     **params: Any,
 ) -> Path:
     """The symmetric (N, N) distance matrix of ``sequences``, written to ``path`` (``.npy``).

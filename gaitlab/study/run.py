@@ -27,14 +27,13 @@ from gaitlab.distances import cdist_dtw, cdist_subspace
 from gaitlab.errors import GaitlabError
 from gaitlab.loads import AntalgicLimp, Backpack, Normal, StiffKnee
 from gaitlab.study.scores import leave_one_group_out_accuracy, loo_1nn_accuracy, within_between_ratio
+from gaitlab.study.settings import ARMA_ORDER, DTW_OPTIONS, METHODS, SIGNALS
 from gaitlab.synthesis.cohort import Member, NormalReference, reference_from_cycle, synthesize_cohort
 from gaitlab.synthesis.reference import ReferenceGait
 from gaitlab.synthesis.walk import synthesize
 
 __all__ = ["METHODS", "SIGNALS", "StudyResult", "normal_references", "run_study", "sequences_of"]
 
-SIGNALS = ("angles", "torques")
-METHODS = ("gap", "frobenius", "dtw")
 
 #: Real normal trials used as references when the data folder is available:
 #: (file, force file, static trial, mass [kg] when the file has none).
@@ -135,11 +134,11 @@ def sequences_of(members: list[Member], signal: str) -> list[np.ndarray]:
 
 
 def distance_matrix(
-    a: list[np.ndarray], b: list[np.ndarray] | None, method: str, order: int = 8
+    a: list[np.ndarray], b: list[np.ndarray] | None, method: str, order: int = ARMA_ORDER
 ) -> np.ndarray:
     """Pairwise distances by ``gap``, ``frobenius``, ``martin`` (subspace angles) or ``dtw``."""
     if method == "dtw":
-        return cdist_dtw(a, b, band="sakoe_chiba", radius=10.0)
+        return cdist_dtw(a, b, **DTW_OPTIONS)
     return cdist_subspace(a, b, metric=method, order=order)  # type: ignore[arg-type]
 
 
