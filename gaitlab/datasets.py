@@ -13,7 +13,6 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
-import tempfile
 import urllib.request
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -21,6 +20,7 @@ from pathlib import Path
 from typing import BinaryIO, Literal, NamedTuple
 
 from gaitlab.errors import ChecksumError, DataNotFound, DownloadError, UnknownDataset
+from gaitlab.files import atomic_path
 
 __all__ = [
     "ChecksumError",
@@ -278,10 +278,8 @@ def _status(local: Path, entry: DatasetFile) -> Literal["ok", "missing", "corrup
 
 
 def _download_checked(entry: DatasetFile, target: Path, download: Downloader) -> None:
-    handle, temp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent)
-    temp = Path(temp_name)
-    try:
-        with os.fdopen(handle, "wb") as out:
+    with atomic_path(target) as temp:
+        with temp.open("wb") as out:
             try:
                 download(entry.url, out)
             except OSError as exc:  # urllib.error.URLError is an OSError
@@ -298,9 +296,6 @@ def _download_checked(entry: DatasetFile, target: Path, download: Downloader) ->
                 f"bytes with sha256 {entry.sha256}; nothing was written to {target} (the file may "
                 "have changed upstream)"
             )
-        os.replace(temp, target)
-    finally:
-        temp.unlink(missing_ok=True)
 
 
 def _urllib_download(url: str, out: BinaryIO) -> None:

@@ -35,7 +35,7 @@ The modules, in the order the data flows through them:
 
 from gaitlab.batch.discovery import TrialInputs, discover_trials, file_sha256
 from gaitlab.batch.outputs import OUTPUT_FILES
-from gaitlab.batch.progress import _Progress as _Progress  # private; the tests use it
+from gaitlab.batch.progress import Progress as Progress  # private; the tests use it
 from gaitlab.batch.records import BatchSummary, TrialResult
 from gaitlab.batch.run import run_batch
 from gaitlab.batch.trial import TrialOutcome, TrialParameters, compute_trial, process_trial

@@ -18,11 +18,11 @@ from collections.abc import Iterable
 from typing import Any
 
 from gaitlab.batch.discovery import TrialInputs
-from gaitlab.batch.trial import TrialOutcome, TrialParameters, _Job, _Report, process_trial
+from gaitlab.batch.trial import Job, Report, TrialOutcome, TrialParameters, process_trial
 from gaitlab.errors import BatchError, TrialTimeout, WorkerCrashed
 
 
-def _distributed(scheduler: str) -> Any:
+def import_distributed(scheduler: str) -> Any:
     """The ``distributed`` module, or a BatchError saying how to install it."""
     try:
         import distributed
@@ -34,9 +34,9 @@ def _distributed(scheduler: str) -> Any:
     return distributed
 
 
-def _connect(scheduler: str) -> Any:
+def connect(scheduler: str) -> Any:
     """A Dask client of the scheduler at ``scheduler``, or a BatchError."""
-    distributed = _distributed(scheduler)
+    distributed = import_distributed(scheduler)
     try:
         return distributed.Client(scheduler, set_as_default=False, timeout=30)
     except (OSError, TimeoutError) as exc:
@@ -66,8 +66,8 @@ def _process_within(
     return TrialOutcome(inputs.name, False, error=type(exc).__name__, message=str(exc), seconds=timeout_s)
 
 
-def _run_dask(
-    client: Any, data_dir: str, jobs: Iterable[_Job], report: _Report, timeout_s: float | None = None
+def run_dask(
+    client: Any, data_dir: str, jobs: Iterable[Job], report: Report, timeout_s: float | None = None
 ) -> None:
     from distributed import as_completed
 

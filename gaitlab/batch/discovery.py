@@ -17,9 +17,9 @@ from typing import Literal
 
 from gaitlab.errors import BatchError
 
-_EXTENSIONS = (".c3d", ".trc", ".csv")
+EXTENSIONS = (".c3d", ".trc", ".csv")
 _FORCE_SUFFIXES = ("_grf.mot", ".forces", "_grf.forces")
-_SUBJECT = "subject.json"
+SUBJECT = "subject.json"
 
 
 @dataclass(frozen=True)
@@ -74,9 +74,7 @@ def _partners(path: Path, base: Path, statics: list[Path]) -> tuple[Path | None,
     shared = [len(os.path.commonprefix([s.stem.lower(), path.stem.lower()])) for s in same]
     static = same[shared.index(max(shared))] if same else None
     folders = [path.parent, *path.parent.parents]
-    subject = next(
-        (d / _SUBJECT for d in folders if d.is_relative_to(base) and (d / _SUBJECT).is_file()), None
-    )
+    subject = next((d / SUBJECT for d in folders if d.is_relative_to(base) and (d / SUBJECT).is_file()), None)
     return forces, static, subject
 
 
@@ -84,7 +82,7 @@ def discover_trials(
     data_dir: str | os.PathLike[str],
     *,
     out_dir: str | os.PathLike[str] | None = None,
-    extensions: Sequence[str] = _EXTENSIONS,
+    extensions: Sequence[str] = EXTENSIONS,
 ) -> list[TrialInputs]:
     """The trials under ``data_dir``, sorted by path.
 

@@ -39,6 +39,7 @@ import numpy as np
 
 from gaitlab.distances import as_sequence, cdist_dtw, cdist_subspace, fit_bases
 from gaitlab.errors import MatrixError
+from gaitlab.files import atomic_open, write_atomic
 from gaitlab.study.settings import ALL_METHODS, ARMA_ORDER, DTW_OPTIONS, SIGNALS
 
 __all__ = [
@@ -184,9 +185,7 @@ def blockwise_matrix(
     del matrix
     os.replace(partial, path)
     meta = {"fingerprint": key, "method": method, "parameters": params, "n": n, "block_size": block_size}
-    tmp = meta_path.with_name(f".{meta_path.name}.tmp")
-    tmp.write_text(json.dumps(meta, indent=1, sort_keys=True, default=str) + "\n")
-    os.replace(tmp, meta_path)
+    write_atomic(meta_path, json.dumps(meta, indent=1, sort_keys=True, default=str) + "\n")
     shutil.rmtree(marks, ignore_errors=True)
     return path
 
@@ -240,15 +239,13 @@ def cycle_matrix(
     folder = Path(out_dir) / "matrices"
     folder.mkdir(parents=True, exist_ok=True)
     stem = f"{signal}_{method}"
-    tmp = folder / f".{stem}.members.csv.tmp"
-    with tmp.open("w", newline="", encoding="utf-8") as f:
+    with atomic_open(folder / f"{stem}.members.csv", newline="") as f:
         writer = csv.DictWriter(
             f, ["index", "trial", "side", "start_frame", "end_frame", "frames"], lineterminator="\n"
         )
         writer.writeheader()
         for k, m in enumerate(members):
             writer.writerow({"index": k, **m})
-    os.replace(tmp, folder / f"{stem}.members.csv")
     options = CYCLE_DTW if method == "dtw" else {}
     return blockwise_matrix(
         seqs,

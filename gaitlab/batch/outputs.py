@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -19,35 +18,28 @@ from typing import Any
 import gaitlab
 from gaitlab.batch.discovery import file_sha256
 from gaitlab.batch.trial import TrialOutcome
+from gaitlab.files import is_temporary, write_atomic
 
 #: The files of a finished trial folder; ``done.json`` is written after them.
 OUTPUT_FILES = ("angles.csv", "torques.csv", "cycles.json")
 _DONE = "done.json"
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    """``data`` at ``path``: a temporary name unique to this process, then :func:`os.replace`."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
-
-
-def _write_json(path: Path, value: Any) -> None:
-    _write_atomic(path, (json.dumps(value, indent=1, sort_keys=True) + "\n").encode())
+def write_json(path: Path, value: Any) -> None:
+    """``value`` as indented, key-sorted JSON at ``path``, written atomically."""
+    write_atomic(path, json.dumps(value, indent=1, sort_keys=True) + "\n")
 
 
 def _clear(folder: Path) -> None:
     """Remove a trial's outputs and the temporary files a killed run left (not sub-folders)."""
     if folder.is_dir():
         for entry in folder.iterdir():
-            stale = entry.name in (*OUTPUT_FILES, _DONE) or (
-                entry.name[0] == "." and entry.name.endswith(".tmp")
-            )
+            stale = entry.name in (*OUTPUT_FILES, _DONE) or is_temporary(entry.name)
             if stale and entry.is_file():
                 entry.unlink()
 
 
-def _done_record(folder: Path, inputs_sha: Mapping[str, str], fingerprint: str) -> dict[str, Any] | None:
+def done_record(folder: Path, inputs_sha: Mapping[str, str], fingerprint: str) -> dict[str, Any] | None:
     """The trial's ``cycles.json`` record when ``done.json`` matches inputs, parameters and outputs."""
     try:
         done = json.loads((folder / _DONE).read_text(encoding="utf-8"))
@@ -62,7 +54,7 @@ def _done_record(folder: Path, inputs_sha: Mapping[str, str], fingerprint: str) 
         return None
 
 
-def _commit(folder: Path, outcome: TrialOutcome, inputs_sha: Mapping[str, str], fingerprint: str) -> None:
+def commit(folder: Path, outcome: TrialOutcome, inputs_sha: Mapping[str, str], fingerprint: str) -> None:
     """A trial's files, then its ``done.json`` (no times, no absolute paths: reruns write the same)."""
     _clear(folder)
     if not outcome.ok:
@@ -73,9 +65,9 @@ def _commit(folder: Path, outcome: TrialOutcome, inputs_sha: Mapping[str, str], 
         return
     folder.mkdir(parents=True, exist_ok=True)
     for name in OUTPUT_FILES:
-        _write_atomic(folder / name, outcome.files[name])
+        write_atomic(folder / name, outcome.files[name])
     outputs = {name: hashlib.sha256(outcome.files[name]).hexdigest() for name in OUTPUT_FILES}
-    _write_json(
+    write_json(
         folder / _DONE,
         {
             "trial": outcome.name,

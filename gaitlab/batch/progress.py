@@ -11,7 +11,7 @@ import time
 from typing import Any
 
 
-class _Progress:
+class Progress:
     """A plain-text progress bar on stderr: redrawn in place on a terminal, else every tenth."""
 
     def __init__(self, total: int, enabled: bool, stream: Any = None) -> None:

@@ -20,7 +20,7 @@ import numpy as np
 
 import gaitlab
 from gaitlab.batch.discovery import TrialInputs
-from gaitlab.batch.outputs import _write_atomic
+from gaitlab.files import write_atomic
 
 
 @dataclass(frozen=True)
@@ -105,14 +105,14 @@ class BatchSummary:
         return "\n".join(lines)
 
 
-def _write_summary(path: Path, results: Sequence[TrialResult]) -> None:
+def write_summary(path: Path, results: Sequence[TrialResult]) -> None:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(_COLUMNS)
     for r in results:
         values = [getattr(r, c) for c in _COLUMNS]
         writer.writerow(["" if v is None else f"{v:.3f}" if isinstance(v, float) else v for v in values])
-    _write_atomic(path, buffer.getvalue().encode())
+    write_atomic(path, buffer.getvalue().encode())
 
 
 def _versions() -> dict[str, str]:
@@ -132,7 +132,7 @@ def _size(path: Path) -> int | None:
         return None
 
 
-def _manifest(
+def manifest_of(
     base: Path,
     trials: Sequence[TrialInputs],
     checksums: Mapping[str, Mapping[str, str]],

@@ -17,13 +17,13 @@ from pathlib import Path
 from typing import Any, Literal
 
 from gaitlab.batch import matrix as batch_matrix
-from gaitlab.batch.cluster import _connect, _distributed, _run_dask
-from gaitlab.batch.discovery import _EXTENSIONS, discover_trials, file_sha256
-from gaitlab.batch.outputs import _commit, _done_record, _write_json
-from gaitlab.batch.progress import _Progress
-from gaitlab.batch.records import BatchSummary, TrialResult, _manifest, _write_summary
-from gaitlab.batch.trial import TrialOutcome, TrialParameters, _facts, _Job, process_trial
-from gaitlab.batch.workers import _run_local
+from gaitlab.batch.cluster import connect, import_distributed, run_dask
+from gaitlab.batch.discovery import EXTENSIONS, discover_trials, file_sha256
+from gaitlab.batch.outputs import commit, done_record, write_json
+from gaitlab.batch.progress import Progress
+from gaitlab.batch.records import BatchSummary, TrialResult, manifest_of, write_summary
+from gaitlab.batch.trial import Job, TrialOutcome, TrialParameters, facts, process_trial
+from gaitlab.batch.workers import run_local
 from gaitlab.body.anthropometry import build_body
 from gaitlab.errors import AnthropometryError, BatchError
 
@@ -47,7 +47,7 @@ def _check_parameters(
     if timeout_s is not None and not timeout_s > 0:
         raise BatchError(f"trial_timeout_s must be positive [s] or None, got {timeout_s!r}")
     if scheduler is not None:
-        _distributed(scheduler)
+        import_distributed(scheduler)
     try:
         build_body(
             params.mass_kg if params.mass_kg is not None else 70.0, params.height_m or 1.7, params.table
@@ -75,7 +75,7 @@ def run_batch(
     trim: bool = False,
     reader_kwargs: Mapping[str, Any] | None = None,
     trial_timeout_s: float | None = 600.0,
-    extensions: Sequence[str] = _EXTENSIONS,
+    extensions: Sequence[str] = EXTENSIONS,
     matrices: Sequence[str] = (),
     matrix_block: int = 256,
 ) -> BatchSummary:
@@ -117,10 +117,10 @@ def run_batch(
         raise BatchError(
             f"{data_dir}: no trials found (looked for {', '.join(extensions)} files, static trials excluded)"
         )
-    started, fingerprint, bar = _now(), params.fingerprint(), _Progress(len(trials), progress)
+    started, fingerprint, bar = _now(), params.fingerprint(), Progress(len(trials), progress)
     results: dict[str, TrialResult] = {}
     checksums: dict[str, dict[str, str]] = {}
-    todo: list[_Job] = []
+    todo: list[Job] = []
     for t in trials:
         try:
             checksums[t.name] = {role: file_sha256(base / rel) for role, rel in t.files().items()}
@@ -129,11 +129,11 @@ def run_batch(
                 t.name, t.path, "failed", "FormatError", f"{t.path}: cannot read: {exc}"
             )
         else:
-            record = _done_record(out / t.name, checksums[t.name], fingerprint)
+            record = done_record(out / t.name, checksums[t.name], fingerprint)
             if record is None:
                 todo.append((t, params))
                 continue
-            results[t.name] = TrialResult(t.name, t.path, "skipped", **_facts(record))
+            results[t.name] = TrialResult(t.name, t.path, "skipped", **facts(record))
         bar.update(results[t.name].status)
     run_parameters: dict[str, Any] = {
         "workers": workers,
@@ -141,14 +141,14 @@ def run_batch(
         "trial_timeout_s": trial_timeout_s,
     }
     run_parameters.update(extensions=list(extensions), matrices=list(matrices), matrix_block=matrix_block)
-    manifest = _manifest(
+    manifest = manifest_of(
         base, trials, checksums, {**params.as_dict(), **run_parameters}, fingerprint, started
     )
     by_name = {t.name: t for t in trials}
 
     def report(outcome: TrialOutcome) -> None:
         t = by_name[outcome.name]
-        _commit(out / t.name, outcome, checksums[t.name], fingerprint)
+        commit(out / t.name, outcome, checksums[t.name], fingerprint)
         status: Literal["ok", "failed"] = "ok" if outcome.ok else "failed"
         results[t.name] = TrialResult(
             t.name,
@@ -161,21 +161,21 @@ def run_batch(
         )
         bar.update(status)
 
-    client = _connect(scheduler) if scheduler is not None else None  # before the first file
+    client = connect(scheduler) if scheduler is not None else None  # before the first file
     try:
         out.mkdir(parents=True, exist_ok=True)
-        _write_json(out / "manifest.json", manifest)
+        write_json(out / "manifest.json", manifest)
         if client is not None:
-            _run_dask(client, str(base), todo, report, trial_timeout_s)
+            run_dask(client, str(base), todo, report, trial_timeout_s)
         elif workers == 0:
             for job in todo:
                 report(process_trial(str(base), *job))
         else:
-            _run_local(str(base), todo, report, workers, trial_timeout_s)
+            run_local(str(base), todo, report, workers, trial_timeout_s)
     except BaseException:
         if out.is_dir():
             manifest["finished"], manifest["interrupted"] = _now(), True
-            _write_json(out / "manifest.json", manifest)
+            write_json(out / "manifest.json", manifest)
         raise
     finally:
         if client is not None:
@@ -183,7 +183,7 @@ def run_batch(
         bar.close()
         ordered = tuple(results[t.name] for t in trials if t.name in results)
         if out.is_dir():
-            _write_summary(out / "summary.csv", ordered)
+            write_summary(out / "summary.csv", ordered)
     finished = [r.trial for r in ordered if r.status != "failed"]
     built = {
         f"{signal}_{method}": batch_matrix.cycle_matrix(
@@ -197,7 +197,7 @@ def run_batch(
         counts={s: summary.count(s) for s in ("ok", "skipped", "failed")},
         matrices={k: v.relative_to(out).as_posix() for k, v in built.items()},
     )
-    _write_json(out / "manifest.json", manifest)
+    write_json(out / "manifest.json", manifest)
     if progress:
         print(summary.table())
     return summary

@@ -24,7 +24,7 @@ from typing import Any, Literal
 import numpy as np
 
 import gaitlab
-from gaitlab.batch.discovery import _SUBJECT, TrialInputs
+from gaitlab.batch.discovery import SUBJECT, TrialInputs
 from gaitlab.body.anthropometry import Body, build_body
 from gaitlab.body.model import GaitModel
 from gaitlab.dynamics.inverse import inverse_dynamics
@@ -120,12 +120,12 @@ def _body(
             found[key] = (float(default), f"the batch's {key} parameter")
     if "mass_kg" not in found:
         raise AnthropometryError(
-            f"{inputs.path}: no body mass: the file has none, there is no {_SUBJECT} beside it "
+            f"{inputs.path}: no body mass: the file has none, there is no {SUBJECT} beside it "
             "and no mass_kg was given (--mass KG)"
         )
     if trial is None and "height_m" not in found:
         raise AnthropometryError(
-            f"{inputs.path}: an angles table carries no stature; give height_m or a {_SUBJECT}"
+            f"{inputs.path}: an angles table carries no stature; give height_m or a {SUBJECT}"
         )
     mass, height = found["mass_kg"][0], found["height_m"][0] if "height_m" in found else None
     try:
@@ -221,10 +221,10 @@ def compute_trial(
         "torques.csv": _table_bytes(result.time_s, result.stance, result.torques_nm, torque_notes),
         "cycles.json": (json.dumps(record, indent=1, sort_keys=True) + "\n").encode(),
     }
-    return files, _facts(record)
+    return files, facts(record)
 
 
-def _facts(record: Mapping[str, Any]) -> dict[str, Any]:
+def facts(record: Mapping[str, Any]) -> dict[str, Any]:
     """The summary columns of a ``cycles.json`` record."""
     cycles = record["cycles"]
     return {
@@ -253,5 +253,5 @@ def process_trial(data_dir: str, inputs: TrialInputs, params: TrialParameters) -
 
 
 #: What an executor is handed per trial, and what it calls with each outcome.
-_Job = tuple[TrialInputs, TrialParameters]
-_Report = Callable[[TrialOutcome], None]
+Job = tuple[TrialInputs, TrialParameters]
+Report = Callable[[TrialOutcome], None]

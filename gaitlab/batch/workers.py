@@ -21,7 +21,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from gaitlab.batch.discovery import TrialInputs
-from gaitlab.batch.trial import TrialOutcome, TrialParameters, _Job, _Report, process_trial
+from gaitlab.batch.trial import Job, Report, TrialOutcome, TrialParameters, process_trial
 from gaitlab.errors import BatchError, TrialTimeout, WorkerCrashed
 
 
@@ -65,7 +65,7 @@ def _died(inputs: TrialInputs, seconds: float, timeout_s: float | None) -> Trial
     return TrialOutcome(inputs.name, False, error=type(exc).__name__, message=str(exc), seconds=seconds)
 
 
-def _run_alone(ctx: Any, data_dir: str, job: _Job, timeout_s: float | None) -> TrialOutcome:
+def _run_alone(ctx: Any, data_dir: str, job: Job, timeout_s: float | None) -> TrialOutcome:
     """One trial in a fresh one-worker pool: if this pool breaks, this trial broke it."""
     t0 = time.monotonic()
     with ProcessPoolExecutor(1, mp_context=ctx) as pool:
@@ -75,8 +75,8 @@ def _run_alone(ctx: Any, data_dir: str, job: _Job, timeout_s: float | None) -> T
             return _died(job[0], time.monotonic() - t0, timeout_s)
 
 
-def _run_local(
-    data_dir: str, jobs: Iterable[_Job], report: _Report, workers: int, timeout_s: float | None
+def run_local(
+    data_dir: str, jobs: Iterable[Job], report: Report, workers: int, timeout_s: float | None
 ) -> None:
     """Trials on ``workers`` processes, at most one in flight per worker.
 
@@ -84,15 +84,15 @@ def _run_local(
     those (at most ``workers``) are retried one at a time, the rest go on in a new pool.
     """
     ctx = _mp_context()
-    pending: deque[_Job] = deque(jobs)
-    suspects: deque[_Job] = deque()
+    pending: deque[Job] = deque(jobs)
+    suspects: deque[Job] = deque()
     while pending or suspects:
         while suspects:
             report(_run_alone(ctx, data_dir, suspects.popleft(), timeout_s))
         if not pending:
             return
         with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-            running: dict[Any, _Job] = {}
+            running: dict[Any, Job] = {}
             while (pending or running) and not suspects:
                 while pending and len(running) < workers:
                     job = pending.popleft()

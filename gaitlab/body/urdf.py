@@ -16,6 +16,7 @@ import numpy as np
 from gaitlab.body.anthropometry import Body, build_body
 from gaitlab.body.chain import ChainSpec, stance_chain
 from gaitlab.errors import ModelError
+from gaitlab.files import write_atomic
 from gaitlab.joints import STANCES, Stance
 
 __all__ = [
@@ -124,12 +125,7 @@ def urdf_string(body: Body, stance: Stance) -> str:
 
 def write_urdf(body: Body, stance: Stance, path: str | os.PathLike[str]) -> Path:
     """Write the ``stance`` chain of ``body`` to ``path`` atomically; returns the path."""
-    path = Path(path)
-    text = urdf_string(body, stance)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-    return path
+    return write_atomic(path, urdf_string(body, stance))
 
 
 def default_urdf_paths(directory: str | os.PathLike[str]) -> dict[Stance, Path]:

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitlab.errors import FormatError, GaitlabError
+from gaitlab.files import atomic_open
 from gaitlab.joints import JOINTS, N_JOINTS
 from gaitlab.trajectory import Trajectory
 
@@ -117,31 +118,23 @@ def write_table_csv(
     comments: Mapping[str, object] | None = None,
 ) -> Path:
     """Write a gaitlab CSV atomically (temporary file, then rename); returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    with tmp.open("w", newline="", encoding="utf-8") as f:
+    with atomic_open(path, newline="") as f:
         for key, val in (comments or {}).items():
             f.write(f"# {key}: {val}\n")
         w = csv.writer(f, lineterminator="\n")
         w.writerow(_REQUIRED)
         for t, s, row in zip(time_s, stance, np.asarray(values)):
             w.writerow([f"{t:.6f}", s, *(f"{x:.9g}" for x in row)])
-    os.replace(tmp, path)
-    return path
+    return Path(path)
 
 
 def write_matrix_csv(
     path: str | os.PathLike[str], matrix: np.ndarray, rows: list[str], columns: list[str]
 ) -> Path:
     """A labelled matrix (first column the row names), written atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    with tmp.open("w", newline="", encoding="utf-8") as f:
+    with atomic_open(path, newline="") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(["", *columns])
         for name, row in zip(rows, np.asarray(matrix)):
             w.writerow([name, *(f"{x:.9g}" for x in row)])
-    os.replace(tmp, path)
-    return path
+    return Path(path)

@@ -1,10 +1,11 @@
-"""The study's report as Markdown (experiments → **report**): figures, a table, provenance."""
+"""The study's report as Markdown (study.run → **report**): figures, a table, provenance."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any
+
+from gaitlab.files import write_atomic
 
 __all__ = ["write_report"]
 
@@ -89,7 +90,4 @@ def write_report(result: Any, out: Path) -> Path:
         "",
     ]
     path = Path(out) / "report.md"
-    tmp = path.with_name(".report.md.tmp")
-    tmp.write_text("\n".join(lines), encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return write_atomic(path, "\n".join(lines))

@@ -1,6 +1,6 @@
 """The viewer's error and its one door to meshcat (below world, scene, export and live).
 
-Every other viewer module reaches meshcat through :func:`_meshcat`, so ``import gaitlab`` and
+Every other viewer module reaches meshcat through :func:`import_meshcat`, so ``import gaitlab`` and
 ``import gaitlab.viewer`` work without it and only drawing a scene asks for it, with the
 ``pip install`` hint in the error. This is the only place in gaitlab that imports meshcat.
 """
@@ -15,7 +15,7 @@ from gaitlab.errors import ViewerError
 
 
 @cache
-def _meshcat() -> Any:
+def import_meshcat() -> Any:
     """meshcat, imported on first use (an optional part: ``pip install meshcat``)."""
     try:
         with warnings.catch_warnings():

@@ -1,6 +1,6 @@
 """A walk as one self-contained HTML page that plays offline (meshcat commands → **page**).
 
-:func:`export_html` takes the walk's scene from :func:`~gaitlab.viewer.scene._scene` and writes
+:func:`export_html` takes the walk's scene from :func:`~gaitlab.viewer.scene.build_scene` and writes
 it, with meshcat's viewer script inlined and the commands embedded as base64 msgpack, to one
 file written atomically. Nothing on the page is fetched from anywhere.
 """
@@ -11,16 +11,16 @@ import base64
 import html
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from gaitlab.body.anthropometry import Body
+from gaitlab.files import write_atomic
 from gaitlab.synthesis.walk import Synthesis
 from gaitlab.trajectory import Trajectory
-from gaitlab.viewer.base import ViewerError, _meshcat
-from gaitlab.viewer.scene import _scene
-from gaitlab.viewer.world import _Walk, _walks
+from gaitlab.viewer.base import ViewerError, import_meshcat
+from gaitlab.viewer.scene import build_scene
+from gaitlab.viewer.world import Walk, walks_of
 
 
 def export_html(
@@ -54,24 +54,14 @@ def export_html(
         The path written. The animation has one key per frame at the walk's rate and starts
         playing on load.
     """
-    walk, other = _walks(trajectory_or_synthesis, body, compare, compare_body)
-    commands = _scene(walk, other, ghost=ghost, grf=grf, follow=follow, loop=loop)
+    walk, other = walks_of(trajectory_or_synthesis, body, compare, compare_body)
+    commands = build_scene(walk, other, ghost=ghost, grf=grf, follow=follow, loop=loop)
     text = _html(commands, _caption(walk, other, ghost))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a page is for sharing
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    path = write_atomic(path, text)
     return path
 
 
-def _caption(walk: _Walk, other: _Walk | None, ghost: bool) -> str:
+def _caption(walk: Walk, other: Walk | None, ghost: bool) -> str:
     text = f"gaitlab: {walk.name}, {walk.n_frames} frames at {walk.rate_hz:g} Hz"
     if other is not None:
         how = "translucent ghost" if ghost else "side by side"
@@ -86,7 +76,7 @@ def _html(commands: list[dict[str, Any]], caption: str) -> str:
     asynchronous ``fetch`` of a data URL, animation first; here they run synchronously, in the
     order they were made, with nothing fetched.
     """
-    mc = _meshcat()
+    mc = import_meshcat()
     import umsgpack  # meshcat's own dependency
 
     script = (Path(mc.__file__).parent / "viewer" / "dist" / "main.min.js").read_text(encoding="utf-8")

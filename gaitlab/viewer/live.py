@@ -3,7 +3,7 @@
 :func:`play` starts meshcat's server in a child Python (:data:`_SERVER_CODE`, run with
 ``python -c``, so it needs no file of ours) whose web server listens on 127.0.0.1 only, or
 connects to one already running, and sends it the walk's scene from
-:func:`~gaitlab.viewer.scene._scene`. The returned :class:`Viewer` replays it and stops the
+:func:`~gaitlab.viewer.scene.build_scene`. The returned :class:`Viewer` replays it and stops the
 server it started. Every wait on the server is bounded by :data:`_SERVER_TIMEOUT_S`.
 """
 
@@ -20,9 +20,9 @@ from typing import Any
 from gaitlab.body.anthropometry import Body
 from gaitlab.synthesis.walk import Synthesis
 from gaitlab.trajectory import Trajectory
-from gaitlab.viewer.base import ViewerError, _meshcat
-from gaitlab.viewer.scene import _Lowered, _scene
-from gaitlab.viewer.world import _Walk, _walks
+from gaitlab.viewer.base import ViewerError, import_meshcat
+from gaitlab.viewer.scene import Lowered, build_scene
+from gaitlab.viewer.world import Walk, walks_of
 
 _SERVER_TIMEOUT_S = 30.0
 
@@ -93,7 +93,7 @@ def _stop(proc: subprocess.Popen | None) -> None:
 
 @cache
 def _window_class() -> type:
-    mc = _meshcat()
+    mc = import_meshcat()
     import zmq  # meshcat's own dependency
 
     viewer_window: Any = mc.visualizer.ViewerWindow  # a name: mypy takes no attribute of an Any as a base
@@ -122,8 +122,8 @@ class Viewer:
         n_frames, rate_hz: the walk's frames and rate [Hz]; the animation keys every frame.
     """
 
-    def __init__(self, window: Any, server: subprocess.Popen | None, commands: list, walk: _Walk) -> None:
-        self.visualizer = _meshcat().visualizer.Visualizer(window=window)
+    def __init__(self, window: Any, server: subprocess.Popen | None, commands: list, walk: Walk) -> None:
+        self.visualizer = import_meshcat().visualizer.Visualizer(window=window)
         self.url: str = window.web_url
         self.zmq_url: str = window.zmq_url
         self.n_frames, self.rate_hz = walk.n_frames, walk.rate_hz
@@ -148,7 +148,7 @@ class Viewer:
         import zmq
 
         try:
-            self._window.send(_Lowered(command))
+            self._window.send(Lowered(command))
         except zmq.ZMQError as exc:
             raise ViewerError(f"the meshcat server at {self.zmq_url} did not answer: {exc}") from exc
 
@@ -188,8 +188,8 @@ def play(
             :meth:`Viewer.close` (or when the viewer is garbage collected).
         open_browser: open the page in the default browser.
     """
-    walk, other = _walks(trajectory_or_synthesis, body, compare, compare_body)
-    commands = _scene(walk, other, ghost=ghost, grf=grf, follow=follow, loop=loop)
+    walk, other = walks_of(trajectory_or_synthesis, body, compare, compare_body)
+    commands = build_scene(walk, other, ghost=ghost, grf=grf, follow=follow, loop=loop)
     server = None
     if zmq_url is None:
         server, zmq_url, _ = _start_server(_SERVER_TIMEOUT_S)

@@ -1,9 +1,9 @@
 """The meshcat scene of one or two walks (link placements → **meshcat commands** → page or server).
 
-:func:`_scene` draws :class:`~gaitlab.viewer.world._Walk` values into a meshcat visualizer
+:func:`build_scene` draws :class:`~gaitlab.viewer.world.Walk` values into a meshcat visualizer
 whose window is a :class:`_Recorder`, so the scene is a list of lowered meshcat commands,
 the animation last, that :mod:`gaitlab.viewer.export` writes into a page and
-:mod:`gaitlab.viewer.live` sends to a server (as :class:`_Lowered`). Drawn: each segment's
+:mod:`gaitlab.viewer.live` sends to a server (as :class:`Lowered`). Drawn: each segment's
 box and cylinder visuals about its proximal joint, loads as spheres at their point masses, an
 optional ground-reaction arrow, the floor, an optional second walk as a ghost or beside the
 first, and the camera; every frame of the walk is an animation key at the walk's own rate.
@@ -19,8 +19,8 @@ import numpy as np
 from gaitlab.body.anthropometry import LINKS
 from gaitlab.body.chain import stance_chain
 from gaitlab.errors import ShapeError
-from gaitlab.viewer.base import ViewerError, _meshcat
-from gaitlab.viewer.world import _proximal_offsets, _Walk
+from gaitlab.viewer.base import ViewerError, import_meshcat
+from gaitlab.viewer.world import Walk, proximal_offsets
 
 #: Ground-reaction arrow length per newton [m/N]: body weight (~750 N) draws ~0.75 m.
 GRF_SCALE_M_PER_N = 1e-3
@@ -86,7 +86,7 @@ class _Recorder:
         self.commands.append(command.lower())
 
 
-class _Lowered:
+class Lowered:
     """A recorded command, sendable again through a live meshcat window."""
 
     def __init__(self, data: dict[str, Any]) -> None:
@@ -97,16 +97,16 @@ class _Lowered:
 
 
 def _track(anim: Any, path: Any, fps: float, keys: list[float], name: str, jstype: str, values: list) -> None:
-    mc = _meshcat()
+    mc = import_meshcat()
     clip = anim.clips.setdefault(path, mc.animation.AnimationClip(fps=fps))
     clip.tracks[name] = mc.animation.AnimationTrack(name, jstype, keys, values)
 
 
-def _draw_walker(vis: Any, anim: Any, walk: _Walk, root: str, rgba: tuple | None) -> None:
+def _draw_walker(vis: Any, anim: Any, walk: Walk, root: str, rgba: tuple | None) -> None:
     """Segments and loads under ``root``; one animated node per link at its proximal joint."""
-    mc = _meshcat()
+    mc = import_meshcat()
     geometry = mc.geometry
-    offsets = _proximal_offsets(walk.model)
+    offsets = proximal_offsets(walk.model)
     spec = {link.name: link for link in stance_chain(walk.body, "right").links}
     keys = ((walk.time_s - walk.time_s[0]) * walk.rate_hz).tolist()
     for link in LINKS:
@@ -137,9 +137,9 @@ def _draw_walker(vis: Any, anim: Any, walk: _Walk, root: str, rgba: tuple | None
         _track(anim, node.path, walk.rate_hz, keys, "quaternion", "quaternion", quats)
 
 
-def _draw_grf(vis: Any, anim: Any, walk: _Walk, grf: Any) -> None:
+def _draw_grf(vis: Any, anim: Any, walk: Walk, grf: Any) -> None:
     """A cylinder from the centre of pressure along the force, :data:`GRF_SCALE_M_PER_N` long per newton."""
-    geometry = _meshcat().geometry
+    geometry = import_meshcat().geometry
     try:
         force, cop = (np.asarray(a, dtype=float) for a in grf)
     except (TypeError, ValueError) as exc:
@@ -169,7 +169,7 @@ def _draw_grf(vis: Any, anim: Any, walk: _Walk, grf: Any) -> None:
 
 def _draw_floor(vis: Any, xs: tuple[float, float], ys: tuple[float, float], z: float) -> None:
     """A thin box whose top is at ``z`` [m], with grid lines every 0.5 m so motion reads."""
-    geometry = _meshcat().geometry
+    geometry = import_meshcat().geometry
     (x0, x1), (y0, y1) = xs, ys
     vis["floor"].set_object(
         geometry.Box([x1 - x0, y1 - y0, 0.01]), geometry.MeshPhongMaterial(color=0xD9D6CF)
@@ -183,11 +183,11 @@ def _draw_floor(vis: Any, xs: tuple[float, float], ys: tuple[float, float], z: f
     )
 
 
-def _scene(
-    walk: _Walk, other: _Walk | None, *, ghost: bool, grf: Any, follow: bool, loop: bool
+def build_scene(
+    walk: Walk, other: Walk | None, *, ghost: bool, grf: Any, follow: bool, loop: bool
 ) -> list[dict[str, Any]]:
     """The meshcat commands of the whole scene, the animation last."""
-    mc = _meshcat()
+    mc = import_meshcat()
     recorder = _Recorder()
     vis = mc.visualizer.Visualizer(window=recorder)
     anim = mc.animation.Animation(default_framerate=walk.rate_hz)

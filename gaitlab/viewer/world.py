@@ -4,7 +4,7 @@
 from each frame's stance model moved by its stance pivot; :func:`accumulated_pivots` makes
 those pivots for a trajectory that brings none. :func:`_as_walk` turns a
 :class:`~gaitlab.synthesis.walk.Synthesis` or a :class:`~gaitlab.trajectory.Trajectory` into a
-:class:`_Walk`: its body with the condition named in its metadata applied, the body's models
+:class:`Walk`: its body with the condition named in its metadata applied, the body's models
 and the link frames, ready for :mod:`gaitlab.viewer.scene` to draw. No meshcat here.
 """
 
@@ -113,7 +113,7 @@ def accumulated_pivots(gait_model: GaitModel, stance: Any, angles_rad: Any) -> n
 
 
 @dataclass(frozen=True, eq=False)
-class _Walk:
+class Walk:
     """One gait ready to draw: its (loaded) body, models and link frames."""
 
     name: str
@@ -149,7 +149,7 @@ def _loaded_body(body: Body, metadata: Mapping[str, Any]) -> Body:
         raise ViewerError(f"metadata spec of condition {name!r} does not fit it: {exc}") from exc
 
 
-def _as_walk(sequence: Any, body: Body | None, what: str) -> _Walk:
+def _as_walk(sequence: Any, body: Body | None, what: str) -> Walk:
     if not isinstance(sequence, (Synthesis, Trajectory)):
         raise ViewerError(f"expected {what} to be a Trajectory or a Synthesis, got {type(sequence).__name__}")
     if sequence.time_s.size < 2:
@@ -164,18 +164,18 @@ def _as_walk(sequence: Any, body: Body | None, what: str) -> _Walk:
     spec = sequence.metadata.get("spec") or {}
     name = str(spec.get("condition") or sequence.metadata.get("source") or what)
     rate = float(1.0 / np.median(np.diff(sequence.time_s)))
-    return _Walk(name, body, model, np.asarray(sequence.time_s), np.asarray(sequence.stance), frames, rate)
+    return Walk(name, body, model, np.asarray(sequence.time_s), np.asarray(sequence.stance), frames, rate)
 
 
-def _walks(
+def walks_of(
     sequence: Any, body: Body | None, compare: Any, compare_body: Body | None
-) -> tuple[_Walk, _Walk | None]:
+) -> tuple[Walk, Walk | None]:
     walk = _as_walk(sequence, body, "the walk")
     other = None if compare is None else _as_walk(compare, compare_body or body, "compare")
     return walk, other
 
 
-def _proximal_offsets(model: GaitModel) -> dict[str, dict[str, np.ndarray]]:
+def proximal_offsets(model: GaitModel) -> dict[str, dict[str, np.ndarray]]:
     """stance → link → its anatomical proximal joint in its Pinocchio frame [m].
 
     A stance leg's frames sit at their distal joints, a swing leg's at their proximal ones;
