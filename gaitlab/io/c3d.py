@@ -36,13 +36,13 @@ from gaitlab.errors import FormatError, UnitsError
 from gaitlab.io.c3d_layout import check_layout as _check_layout
 from gaitlab.io.forces import cop_and_free_moment
 from gaitlab.io.recording import Event, ForcePlate, Recording
+from gaitlab.io.text import reader
 from gaitlab.io.units import (
     check_length_units,
     detect_length_unit,
     length_factor,
     moment_factor,
     normalise_length_unit,
-    reader,
 )
 
 __all__ = ["read_c3d"]

@@ -31,7 +31,8 @@ import numpy as np
 
 from gaitlab.errors import FormatError, UnitsError
 from gaitlab.io.recording import ForcePlate
-from gaitlab.io.units import length_factor, moment_factor, parse_float, parse_rows, read_text, reader
+from gaitlab.io.text import parse_float, parse_rows, read_text, reader
+from gaitlab.io.units import length_factor, moment_factor
 
 __all__ = ["cop_and_free_moment", "read_forces"]
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from gaitlab.errors import FormatError
 from gaitlab.io.recording import ForcePlate
-from gaitlab.io.units import parse_float, parse_rows, read_text, reader, snap_uniform_time
+from gaitlab.io.text import parse_float, parse_rows, read_text, reader, snap_uniform_time
 
 __all__ = ["DEFAULT_GRF_FEET", "OpenSimTable", "read_grf_mot", "read_opensim_table"]
 

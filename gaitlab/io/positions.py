@@ -25,16 +25,8 @@ import numpy as np
 
 from gaitlab.errors import FormatError
 from gaitlab.io.recording import Recording
-from gaitlab.io.units import (
-    check_length_units,
-    detect_length_unit,
-    length_factor,
-    normalise_length_unit,
-    parse_rows,
-    read_text,
-    reader,
-    snap_uniform_time,
-)
+from gaitlab.io.text import parse_rows, read_text, reader, snap_uniform_time
+from gaitlab.io.units import check_length_units, detect_length_unit, length_factor, normalise_length_unit
 
 __all__ = ["read_positions_csv"]
 

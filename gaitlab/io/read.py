@@ -28,8 +28,8 @@ from gaitlab.io.forces import read_forces
 from gaitlab.io.opensim import read_grf_mot
 from gaitlab.io.positions import read_positions_csv
 from gaitlab.io.recording import ForcePlate, Recording
+from gaitlab.io.text import read_text
 from gaitlab.io.trc import read_trc
-from gaitlab.io.units import read_text
 from gaitlab.io.video import read_video_csv, read_winter_table
 
 __all__ = ["read_force_plates", "read_recording"]

@@ -25,17 +25,8 @@ import numpy as np
 
 from gaitlab.errors import FormatError
 from gaitlab.io.recording import Recording
-from gaitlab.io.units import (
-    check_length_units,
-    detect_length_unit,
-    length_factor,
-    normalise_length_unit,
-    parse_float,
-    parse_rows,
-    read_text,
-    reader,
-    snap_uniform_time,
-)
+from gaitlab.io.text import parse_float, parse_rows, read_text, reader, snap_uniform_time
+from gaitlab.io.units import check_length_units, detect_length_unit, length_factor, normalise_length_unit
 
 __all__ = ["read_trc"]
 

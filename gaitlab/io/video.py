@@ -29,16 +29,8 @@ import numpy as np
 
 from gaitlab.errors import FormatError, UnitsError
 from gaitlab.io.recording import Recording
-from gaitlab.io.units import (
-    PLAUSIBLE_SPAN_M,
-    body_span_m,
-    check_length_units,
-    length_factor,
-    parse_rows,
-    read_text,
-    reader,
-    snap_uniform_time,
-)
+from gaitlab.io.text import parse_rows, read_text, reader, snap_uniform_time
+from gaitlab.io.units import PLAUSIBLE_SPAN_M, body_span_m, check_length_units, length_factor
 
 __all__ = ["read_video_csv", "read_winter_table"]
 
