@@ -1,4 +1,4 @@
-"""Registry of public walking recordings, and where they live on this machine (**datasets** → readers).
+"""Registry of public walking recordings, and where they live on this machine (**datasets** → io readers).
 
 Each :class:`Dataset` lists its files with the public URL, SHA-256 and size, so a user can
 download them (:func:`fetch`), check a copy (:func:`verify`) and find a file (:func:`path`). The

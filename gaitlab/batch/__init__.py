@@ -1,4 +1,4 @@
-"""A folder of trials to angles, cycles and torques, resumably, locally or on Dask (pipeline → **batch**).
+"""A folder of trials to angles, cycles and torques, resumably, locally or on Dask (dynamics.trial → **batch**).
 
 :func:`run_batch` finds the trials under a data folder (:func:`discover_trials`), runs each
 through :mod:`gaitlab.dynamics.trial` (markers → angles → cycles → torques) in worker processes or on

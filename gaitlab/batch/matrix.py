@@ -1,4 +1,4 @@
-"""Distance matrices of many sequences, built block by block on disk (batch outputs → **batch_matrix**).
+"""Distance matrices of many sequences, built block by block on disk (batch outputs → **matrix**).
 
 For N sequences the (N, N) matrix is cut into blocks of ``block_size`` rows and columns. Each
 block pair (i ≤ j) is one call of :func:`~gaitlab.distances.cdist_dtw` or

@@ -16,7 +16,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Literal
 
-from gaitlab.batch import matrix as batch_matrix
+from gaitlab.batch import matrix
 from gaitlab.batch.cluster import connect, import_distributed, run_dask
 from gaitlab.batch.discovery import EXTENSIONS, discover_trials, file_sha256
 from gaitlab.batch.outputs import commit, done_record, write_json
@@ -110,7 +110,7 @@ def run_batch(
     """
     params = TrialParameters(mode, mass_kg, height_m, table, max_gap, trim, dict(reader_kwargs or {}))
     _check_parameters(params, workers, trial_timeout_s, scheduler)
-    specs = [batch_matrix.parse_spec(s) for s in matrices]
+    specs = [matrix.parse_spec(s) for s in matrices]
     base, out = Path(data_dir).resolve(), Path(out_dir).resolve()
     trials = discover_trials(base, out_dir=out, extensions=extensions)
     if not trials:
@@ -186,7 +186,7 @@ def run_batch(
             write_summary(out / "summary.csv", ordered)
     finished = [r.trial for r in ordered if r.status != "failed"]
     built = {
-        f"{signal}_{method}": batch_matrix.cycle_matrix(
+        f"{signal}_{method}": matrix.cycle_matrix(
             out, finished, signal, method, block_size=matrix_block, n_jobs=None, progress=progress
         )
         for signal, method in specs

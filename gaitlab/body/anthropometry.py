@@ -1,4 +1,4 @@
-"""A body: a segment table scaled to one person's mass and height (segments → **body** → urdf).
+"""A body: a segment table scaled to one person's mass and height (segments → **anthropometry** → chain).
 
 :func:`build_body` multiplies the dimensionless :class:`~gaitlab.body.segments.SegmentTable` by body
 mass and height. The result is a frozen :class:`Body`; edits (loads, a different ground pivot)

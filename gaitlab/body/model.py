@@ -1,4 +1,4 @@
-"""The body in Pinocchio: one fixed-base model per stance leg (urdf → **model** → dynamics).
+"""The body in Pinocchio: one fixed-base model per stance leg (urdf → **model** → dynamics/).
 
 :class:`StanceModel` wraps a ``pinocchio.Model`` built from the generated URDF together with
 the index map between the public joint order (:data:`gaitlab.joints.JOINTS`) and the model's

@@ -1,4 +1,4 @@
-"""Distances between gait sequences and between their ARMA models (arma → **distances** → similarity).
+"""Distances between gait sequences and between their ARMA models (arma → **distances** → study).
 
 * :mod:`~gaitlab.distances.dtw`: multivariate dynamic time warping with Sakoe–Chiba and
   Itakura constraints, normalised by path length, on a small compiled core.

@@ -1,4 +1,4 @@
-"""Pairwise distance matrices of sets of sequences or models (dtw, subspace → **cdist** → similarity).
+"""Pairwise distance matrices of sets of sequences or models (dtw, subspace → **cdist** → study).
 
 Both functions take a set A and optionally a set B and return the (len A, len B) matrix; with
 B omitted they compute only the pairs i < j of A, mirror them and put exact zeros on the

@@ -1,4 +1,4 @@
-"""Multivariate dynamic time warping with temporal constraints (sequences → **dtw** → cdist → similarity).
+"""Multivariate dynamic time warping with temporal constraints (sequences → **dtw** → cdist → study).
 
 Two sequences x (n, d) and y (m, d) are aligned by a warping path of cells (i, j) from (0, 0)
 to (n-1, m-1) whose steps are (1, 0), (0, 1) or (1, 1) (the symmetric step pattern, every step

@@ -1,31 +1,26 @@
 """The compiled DTW core and its NumPy fallback (dtw.py and cdist.py call this; nothing else does).
 
-``dtw_core.c`` is compiled on first use with the system C compiler (``$CC``, else ``cc``) into
-the user cache (``$GAITLAB_CACHE_DIR``, else ``$XDG_CACHE_HOME/gaitlab``, else
-``~/.cache/gaitlab``), under a name that hashes the source, so an edit recompiles. It is
-loaded with ctypes, which releases the GIL during calls; threads then run pairs in parallel.
-Without a compiler (or with ``GAITLAB_DTW_BACKEND=numpy``) the same recursion runs in NumPy
-along anti-diagonals, with the same tie-breaking, much more slowly.
+``dtw_core.c`` is built by ``pip install`` as the extension ``gaitlab.distances._dtw_core``, or
+compiled once at run time into the cache when the install could not (see
+:mod:`gaitlab.compiled`), and called with ctypes, which releases the GIL during calls; threads
+then run pairs in parallel. Without a compiled core the same recursion runs in NumPy along
+anti-diagonals, with the same tie-breaking, much more slowly: a
+:class:`~gaitlab.compiled.CompiledCodeWarning` says so, unless ``GAITLAB_DTW_BACKEND=numpy``
+asked for it.
 """
 
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
-import platform
-import shutil
-import subprocess
-import sys
-import tempfile
 import threading
-from pathlib import Path
 
 import numpy as np
 
+from gaitlab import compiled
+
 __all__ = ["backend_name", "c_library", "numpy_dtw"]
 
-_SOURCE = Path(__file__).with_name("dtw_core.c")
 _LOCK = threading.Lock()
 _STATE: dict[str, object] = {}
 
@@ -35,37 +30,7 @@ _BYTE_P = np.ctypeslib.ndpointer(np.uint8, flags="C_CONTIGUOUS")
 _LONG = ctypes.c_int64
 
 
-def _cache_dir() -> Path:
-    if os.environ.get("GAITLAB_CACHE_DIR"):
-        return Path(os.environ["GAITLAB_CACHE_DIR"])
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "gaitlab"
-
-
-def _compile() -> ctypes.CDLL | None:
-    compiler = os.environ.get("CC", "cc")
-    if shutil.which(compiler) is None or sys.platform == "win32":
-        _STATE["reason"] = f"no C compiler ({compiler!r} not found)"
-        return None
-    source = _SOURCE.read_bytes()
-    tag = hashlib.sha256(source + platform.machine().encode() + sys.platform.encode()).hexdigest()[:16]
-    target = _cache_dir() / f"dtw_core_{tag}.so"
-    try:
-        if not target.exists():
-            target.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
-            os.close(fd)
-            cmd = [compiler, "-O3", "-shared", "-fPIC", "-o", tmp, str(_SOURCE), "-lm"]
-            done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-            if done.returncode != 0:
-                os.unlink(tmp)
-                _STATE["reason"] = f"compiling {_SOURCE.name} failed: {done.stderr.strip()[:500]}"
-                return None
-            os.replace(tmp, target)  # atomic, so concurrent first uses do not see half a file
-        lib = ctypes.CDLL(str(target))
-    except (OSError, subprocess.SubprocessError) as exc:
-        _STATE["reason"] = f"building or loading the DTW core failed: {exc}"
-        return None
+def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
     lib.gl_dtw.restype = ctypes.c_int
     lib.gl_dtw.argtypes = [_DOUBLE_P, _LONG, _DOUBLE_P, _LONG, _LONG, _LONG_P, _LONG_P, ctypes.c_int, _DOUBLE_P,
                            ctypes.c_void_p, ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double)]  # fmt: skip
@@ -74,25 +39,31 @@ def _compile() -> ctypes.CDLL | None:
     lib.gl_dtw_pairs.restype = None
     lib.gl_dtw_pairs.argtypes = [_DOUBLE_P, _LONG_P, _LONG_P, _LONG, _LONG_P, _LONG_P, _LONG_P, _LONG, _LONG_P,
                                  _LONG_P, ctypes.c_int, _DOUBLE_P, ctypes.c_void_p]  # fmt: skip
-    _STATE["reason"] = f"compiled core {target.name}"
     return lib
 
 
 def c_library() -> ctypes.CDLL | None:
-    """The loaded core, compiling it on first call; None when the NumPy fallback is in use."""
+    """The loaded core (building it into the cache if the install did not); None when the
+    NumPy fallback is in use, which warns once with why."""
     with _LOCK:
         if "lib" not in _STATE:
-            forced = os.environ.get("GAITLAB_DTW_BACKEND", "").lower()
-            if forced == "numpy":
-                _STATE["reason"] = "GAITLAB_DTW_BACKEND=numpy"
-                _STATE["lib"] = None
+            if os.environ.get("GAITLAB_DTW_BACKEND", "").lower() == "numpy":
+                _STATE["lib"], _STATE["reason"] = None, "GAITLAB_DTW_BACKEND=numpy"
             else:
-                _STATE["lib"] = _compile()
+                try:
+                    lib, _STATE["reason"] = compiled.load(compiled.DTW_CORE)
+                    _STATE["lib"] = _declare(lib)
+                except compiled.CoreUnavailable as exc:
+                    _STATE["lib"], _STATE["reason"] = None, str(exc)
+                    compiled.warn(
+                        f"gaitlab: the compiled DTW core is unavailable ({exc}); DTW runs in NumPy, "
+                        "about 70x slower (set GAITLAB_DTW_BACKEND=numpy to choose it without this warning)"
+                    )
         return _STATE["lib"]  # type: ignore[return-value]
 
 
 def backend_name() -> str:
-    """``"c"`` or ``"numpy"``, with why, e.g. ``"numpy (no C compiler ('cc' not found))"``."""
+    """``"c"`` or ``"numpy"``, with why, e.g. ``"numpy (GAITLAB_DTW_BACKEND=numpy)"``."""
     lib = c_library()
     return "c" if lib is not None else f"numpy ({_STATE['reason']})"
 

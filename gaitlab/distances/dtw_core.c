@@ -1,5 +1,7 @@
 /*
- * Dynamic time warping core of gaitlab.distances.dtw, compiled at first use (see dtw_backend.py).
+ * Dynamic time warping core of gaitlab.distances.dtw, called through ctypes by dtw_backend.py;
+ * built by pip install as the extension gaitlab.distances._dtw_core, else at run time into the
+ * cache (gaitlab/compiled.py has the one recipe for both).
  *
  * Symmetric step pattern: a path cell (i, j) is entered from (i-1, j-1), (i-1, j) or (i, j-1),
  * each step adding the local cost of the cell it enters, weight 1. The admissible cells of row i
@@ -9,8 +11,21 @@
  * backtracking. Rows are rolled (four rows of m doubles in `work`); `steps`, when not NULL,
  * records the step into every cell (n * m bytes) for the path.
  */
+#ifdef GAITLAB_EXTENSION
+#define PY_SSIZE_T_CLEAN
+#include <Python.h> /* first, as Python requires */
+#endif
 #include <math.h>
 #include <stdint.h>
+
+#ifdef _WIN32
+#define GL_EXPORT __declspec(dllexport) /* ctypes finds only exported functions */
+#else
+#define GL_EXPORT
+#endif
+#ifndef GAITLAB_SOURCE_TAG
+#define GAITLAB_SOURCE_TAG ""
+#endif
 
 #define STEP_DIAGONAL 0
 #define STEP_UP 1
@@ -28,6 +43,7 @@ static double local_cost(const double *a, const double *b, int64_t d, int euclid
 }
 
 /* Total cost and path length of the optimal path; returns 0, or 1 when the band admits no path. */
+GL_EXPORT
 int gl_dtw(const double *x, int64_t n, const double *y, int64_t m, int64_t d, const int64_t *lo,
            const int64_t *hi, int euclidean, double *work, unsigned char *steps, double *total,
            double *length)
@@ -93,6 +109,7 @@ int gl_dtw(const double *x, int64_t n, const double *y, int64_t m, int64_t d, co
 }
 
 /* Path cells from (n-1, m-1) back to (0, 0) into path_i, path_j (room for n + m - 1); returns the count. */
+GL_EXPORT
 int64_t gl_backtrack(const unsigned char *steps, int64_t n, int64_t m, int64_t *path_i, int64_t *path_j)
 {
     int64_t i = n - 1, j = m - 1, k = 0;
@@ -121,6 +138,7 @@ int64_t gl_backtrack(const unsigned char *steps, int64_t n, int64_t m, int64_t *
  * with the band rows band_lo/band_hi starting at band_at[p]. out[p] is total cost / path
  * length, or INFINITY when the band admits no path. `work` holds 4 * (longest second) doubles.
  */
+GL_EXPORT
 void gl_dtw_pairs(const double *data, const int64_t *offsets, const int64_t *lengths, int64_t d,
                   const int64_t *first, const int64_t *second, const int64_t *band_at, int64_t n_pairs,
                   const int64_t *band_lo, const int64_t *band_hi, int euclidean, double *work,
@@ -134,3 +152,24 @@ void gl_dtw_pairs(const double *data, const int64_t *offsets, const int64_t *len
         out[p] = none ? INFINITY : total / length;
     }
 }
+
+/* Hash of the source this library was built from, which gaitlab.compiled compares with the shipped file. */
+GL_EXPORT
+const char *gaitlab_source_tag(void)
+{
+    return GAITLAB_SOURCE_TAG;
+}
+
+#ifdef GAITLAB_EXTENSION
+/*
+ * A module with no Python API (dtw_backend.py calls the functions above through ctypes, which
+ * releases the GIL): the init function only makes the library a valid extension module, built,
+ * installed and found like any other on every platform.
+ */
+static struct PyModuleDef dtw_core_module = {PyModuleDef_HEAD_INIT, "_dtw_core", NULL, 0, NULL};
+
+PyMODINIT_FUNC PyInit__dtw_core(void)
+{
+    return PyModule_Create(&dtw_core_module);
+}
+#endif

@@ -1,4 +1,4 @@
-"""Subspace angles between ARMA models (arma → **subspace angles** → cdist → similarity).
+"""Subspace angles between ARMA models (arma → **subspace angles** → cdist → study).
 
 De Cock & De Moor (2002, "Subspace angles between ARMA models", Systems & Control Letters
 46:265-270) compare two models in innovation form, Mᵢ = (Aᵢ, Cᵢ, Kᵢ), through the infinite

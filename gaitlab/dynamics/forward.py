@@ -1,4 +1,4 @@
-"""Forward dynamics of one stance model: q̈ from τ and numerical integration (dynamics → **forward**).
+"""Forward dynamics of one stance model: q̈ from τ and numerical integration (inverse → **forward** → synthesis).
 
 τ = M(q) q̈ + V(q, q̇) + G(q) is solved for q̈ two ways, tested equal:
 

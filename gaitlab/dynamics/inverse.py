@@ -1,4 +1,4 @@
-"""Inverse dynamics and the terms of τ = M(q) q̈ + V(q, q̇) + G(q) (model → **dynamics**).
+"""Inverse dynamics and the terms of τ = M(q) q̈ + V(q, q̇) + G(q) (model → **inverse** → forward).
 
 Everything here speaks public joint order (:data:`gaitlab.joints.JOINTS`); the stance model's
 index map does the reordering. :func:`inverse_dynamics` runs ``pinocchio.rnea`` for every

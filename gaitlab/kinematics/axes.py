@@ -1,4 +1,4 @@
-"""Laboratory axes → gaitlab world axes (readers → recording → **axes** → gaps → kinematics).
+"""Laboratory axes → gaitlab world axes (io recording → **axes** → gaps → sagittal).
 
 Every lab names its axes differently (OpenSim TRC files are Y-up, most C3D files Z-up, the
 walking direction is whichever way the walkway runs). :func:`align` rotates a

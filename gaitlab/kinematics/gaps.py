@@ -1,4 +1,4 @@
-"""Marker gaps: fill the short ones, refuse or cut away the long ones (recording → axes → **gaps** → kinematics).
+"""Marker gaps: fill the short ones, refuse or cut away the long ones (io recording → axes → **gaps** → sagittal).
 
 Motion capture loses markers for a few frames when they are hidden. :func:`fill_gaps` fills each
 run of missing frames (a *gap*: NaN in any coordinate) of at most ``max_gap`` frames inside a

@@ -1,4 +1,4 @@
-"""The study's experiments end to end (cohort → distances → similarity → **experiments**).
+"""The study's experiments end to end (cohort → distances → scores → **run** → report).
 
 ``run_study`` rebuilds "Simulation and analysis of human walking motion": normal walking
 references (real measured cycles when the data folder is there, else the built-in normal

@@ -1,4 +1,4 @@
-"""How well a distance matrix separates classes of gait (distances → **similarity**).
+"""How well a distance matrix separates classes of gait (distances → **scores** → run).
 
 All functions take a square (n, n) matrix D of distances between n samples (from
 :func:`~gaitlab.distances.cdist_dtw` or :func:`~gaitlab.distances.cdist_subspace`) and their

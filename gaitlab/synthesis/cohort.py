@@ -1,4 +1,4 @@
-"""Cohorts of synthesized walking: the study's normal / backpack / limping sets (synthesis → **cohort**).
+"""Cohorts of synthesized walking: the study's normal / backpack / limping sets (walk → **cohort** → study).
 
 From normal walking references (real measured cycles, or the built-in normal gait), each
 member is one synthesized walk under a condition whose parameters are drawn from documented

@@ -1,4 +1,4 @@
-"""Stance switching: re-rooting the chain at the new stance foot (forward → **walker** → synthesis).
+"""Stance switching: re-rooting the chain at the new stance foot (forward → **stance_switch** → walk).
 
 Single support alternates; double support is instantaneous. At a switch the other stance
 model takes over with the same absolute segment angles and angular velocities (the trunk pitch

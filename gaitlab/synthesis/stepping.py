@@ -1,4 +1,4 @@
-"""The Python RK4 loop of one single-support phase and the fall check (tracking → **stepping** → synthesis).
+"""The Python RK4 loop of one single-support phase and the fall check (tracking → **stepping** → walk).
 
 :func:`integrate_phase` steps classic RK4 on one stance model under the PD-tracking torque
 law, calling Pinocchio's ABA once per stage; :mod:`gaitlab.synthesis.stepping_compiled` runs the same loop in

@@ -1,4 +1,4 @@
-"""PD tracking gains for gait synthesis, "neuromuscular stiffness" (model → **tracking** → synthesis).
+"""PD tracking gains for gait synthesis, "neuromuscular stiffness" (model → **tracking** → walk).
 
 The walker's driving torque is the reference's torque plus a PD law on the joint angles
 towards the reference (:mod:`gaitlab.synthesis.walk`). :class:`Tracking` holds that law's gains:

@@ -1,4 +1,4 @@
-"""Gait synthesis: replay a normal torque sequence on a (possibly edited) body (reference → **synthesis**).
+"""Gait synthesis: replay a normal torque sequence on a (possibly edited) body (reference → **walk** → cohort).
 
 The driving torque is the reference's torque plus a tracking term ("neuromuscular
 stiffness"), a PD law on the joint angles towards the reference:
@@ -139,9 +139,9 @@ def synthesize(
     if engine not in ("python", "compiled", "auto"):
         raise GaitlabError(f"engine must be 'python', 'compiled' or 'auto', got {engine!r}")
     if engine == "auto":
-        from gaitlab.synthesis import stepping_compiled as fastloop
+        from gaitlab.synthesis import stepping_compiled
 
-        engine = "compiled" if fastloop.built() else "python"
+        engine = "compiled" if stepping_compiled.built() else "python"
     if switching not in ("schedule", "event"):
         raise GaitlabError(f"switching must be 'schedule' or 'event', got {switching!r}")
     floor_z = _sole_height(model, stance, q, pivot)
@@ -243,9 +243,9 @@ def _phase_inputs(
 
 def _compiled_phase(*args: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, int | None] | None:
     """:func:`gaitlab.synthesis.stepping.integrate_phase` in :mod:`gaitlab.synthesis.stepping_compiled`'s C++ loop; None when it cannot run."""
-    from gaitlab.synthesis import stepping_compiled as fastloop
+    from gaitlab.synthesis import stepping_compiled
 
-    return fastloop.integrate_phase(*args)
+    return stepping_compiled.integrate_phase(*args)
 
 
 def _sole_height(model: GaitModel, stance: Stance, q: np.ndarray, pivot: np.ndarray) -> float:
