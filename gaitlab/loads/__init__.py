@@ -1,6 +1,6 @@
 """Walking conditions: loads on the body and changes to the replayed reference."""
 
-from gaitlab.loads._base import Condition, LoadError, Normal
+from gaitlab.loads.base import Condition, LoadError, Normal
 from gaitlab.loads.backpack import Backpack
 from gaitlab.loads.limp import AntalgicLimp, StiffKnee
 from gaitlab.loads.thigh import ThighLoad

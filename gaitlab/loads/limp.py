@@ -9,7 +9,7 @@ import numpy as np
 
 from gaitlab.body.anthropometry import Body
 from gaitlab.joints import joint_index
-from gaitlab.loads._base import Condition, LoadError
+from gaitlab.loads.base import Condition, LoadError
 
 __all__ = ["AntalgicLimp", "StiffKnee"]
 

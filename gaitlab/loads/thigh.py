@@ -6,7 +6,7 @@ from dataclasses import dataclass, replace
 from typing import ClassVar
 
 from gaitlab.body.anthropometry import Body, PointMass
-from gaitlab.loads._base import Condition, LoadError
+from gaitlab.loads.base import Condition, LoadError
 
 __all__ = ["ThighLoad"]
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from gaitlab.body.segments._base import SEGMENT_KINDS, SegmentRow, SegmentTable, combine_rows
+from gaitlab.body.segments.base import SEGMENT_KINDS, SegmentRow, SegmentTable, combine_rows
 from gaitlab.body.segments.deleva import DELEVA_FEMALE, DELEVA_MALE
 from gaitlab.body.segments.paper import PAPER
 from gaitlab.body.segments.winter import WINTER

@@ -10,7 +10,7 @@ Head and trunk are merged into the model's trunk, forearm and hand into forearm_
 
 from __future__ import annotations
 
-from gaitlab.body.segments._base import SegmentRow, SegmentTable, combine_rows
+from gaitlab.body.segments.base import SegmentRow, SegmentTable, combine_rows
 
 __all__ = ["DELEVA_FEMALE", "DELEVA_MALE"]
 

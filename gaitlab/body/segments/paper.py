@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from gaitlab.body.segments._base import SegmentRow
+from gaitlab.body.segments.base import SegmentRow
 from gaitlab.body.segments.winter import WINTER
 
 __all__ = ["PAPER"]

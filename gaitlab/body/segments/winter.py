@@ -7,7 +7,7 @@ lengths as fractions of height: the same book, Fig. 4.1 (after Drillis & Contini
 
 from __future__ import annotations
 
-from gaitlab.body.segments._base import SegmentRow, SegmentTable
+from gaitlab.body.segments.base import SegmentRow, SegmentTable
 
 __all__ = ["WINTER"]
 
