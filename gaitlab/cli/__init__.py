@@ -53,12 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
-    # which defaults the user overrode (mass/height from a file unless given)
-    args.mass_given = any(x == "--mass" or x.startswith("--mass=") for x in argv)
-    args.height_given = any(x == "--height" or x.startswith("--height=") for x in argv)
-    args.cutoff_given = any(x == "--cutoff" or x.startswith("--cutoff=") for x in argv)
     try:
         return int(args.func(args))
     except GaitlabError as exc:

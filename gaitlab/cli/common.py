@@ -5,6 +5,10 @@ The argument groups (:func:`add_body_args`, :func:`add_trial_args`, :func:`add_s
 :func:`add_output_args`) give every subcommand that takes them the same options, defaults and
 help; :func:`body_from` and :func:`smoothing_from` turn the parsed options back into
 :class:`gaitlab.Body` and :class:`gaitlab.Smoothing`.
+
+Options whose absence means something (``id`` of a marker file takes mass and height from the
+file, and its own smoothing) parse to ``None`` when not given, and these two functions fill in the
+documented defaults: argparse then tells given from not given, abbreviations included.
 """
 
 from __future__ import annotations
@@ -17,11 +21,14 @@ import numpy as np
 import gaitlab
 
 TABLES = ("winter", "deleva-male", "deleva-female", "paper")
+DEFAULT_MASS_KG = 75.0
+DEFAULT_HEIGHT_M = 1.75
+DEFAULT_CUTOFF_HZ = 6.0
 
 
 def add_body_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--mass", type=float, default=75.0, metavar="KG", help="body mass [kg] (default 75)")
-    p.add_argument("--height", type=float, default=1.75, metavar="M", help="stature [m] (default 1.75)")
+    p.add_argument("--mass", type=float, metavar="KG", help=f"body mass [kg] (default {DEFAULT_MASS_KG:g})")
+    p.add_argument("--height", type=float, metavar="M", help=f"stature [m] (default {DEFAULT_HEIGHT_M:g})")
     p.add_argument("--table", choices=TABLES, default="winter", help="segment table (default winter)")
     p.add_argument(
         "--pivot",
@@ -59,7 +66,7 @@ def add_smoothing_args(p: argparse.ArgumentParser) -> None:
         help="smoothing before differentiation (default butterworth)",
     )
     p.add_argument(
-        "--cutoff", type=float, default=6.0, metavar="HZ", help="Butterworth cut-off [Hz] (default 6)"
+        "--cutoff", type=float, metavar="HZ", help=f"Butterworth cut-off [Hz] (default {DEFAULT_CUTOFF_HZ:g})"
     )
     p.add_argument(
         "--window", type=int, default=11, metavar="FRAMES", help="Savitzky-Golay window (default 11)"
@@ -73,11 +80,16 @@ def add_output_args(p: argparse.ArgumentParser, metavar: str) -> None:
 
 
 def body_from(a: argparse.Namespace) -> gaitlab.Body:
-    return gaitlab.build_body(a.mass, a.height, a.table, ground_pivot=a.pivot)
+    """The body of :func:`add_body_args`, mass and height defaulted where not given."""
+    mass_kg = DEFAULT_MASS_KG if a.mass is None else a.mass
+    height_m = DEFAULT_HEIGHT_M if a.height is None else a.height
+    return gaitlab.build_body(mass_kg, height_m, a.table, ground_pivot=a.pivot)
 
 
-def smoothing_from(a: argparse.Namespace) -> gaitlab.Smoothing:
-    return gaitlab.Smoothing(method=a.filter, cutoff_hz=a.cutoff, window=a.window)
+def smoothing_from(a: argparse.Namespace, default_cutoff_hz: float = DEFAULT_CUTOFF_HZ) -> gaitlab.Smoothing:
+    """The smoothing of :func:`add_smoothing_args`, at ``default_cutoff_hz`` unless ``--cutoff`` is given."""
+    cutoff_hz = default_cutoff_hz if a.cutoff is None else a.cutoff
+    return gaitlab.Smoothing(method=a.filter, cutoff_hz=cutoff_hz, window=a.window)
 
 
 def torque_summary(result: gaitlab.InverseDynamics, mass_kg: float) -> str:
@@ -91,6 +103,6 @@ def torque_summary(result: gaitlab.InverseDynamics, mass_kg: float) -> str:
 def write_torques(result: gaitlab.InverseDynamics, out: Path, plot: Path | None, title: str) -> None:
     gaitlab.write_table_csv(out, result.time_s, result.stance, result.torques_nm)
     if plot is not None:
-        from gaitlab.plots import plot_series
+        from gaitlab.figures import plot_series
 
         plot_series(result.time_s, result.stance, result.torques_nm, plot, ylabel="N·m", title=title)

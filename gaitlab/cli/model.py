@@ -15,7 +15,15 @@ from pathlib import Path
 import numpy as np
 
 import gaitlab
-from gaitlab.cli.common import TABLES, add_body_args, body_from, torque_summary, write_torques
+from gaitlab.cli.common import (
+    DEFAULT_HEIGHT_M,
+    DEFAULT_MASS_KG,
+    TABLES,
+    add_body_args,
+    body_from,
+    torque_summary,
+    write_torques,
+)
 
 
 def add_model(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -37,8 +45,8 @@ def cmd_model(a: argparse.Namespace) -> int:
 
 def add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("demo", help="inverse dynamics of the built-in normal gait (no download)")
-    p.add_argument("--mass", type=float, default=75.0, metavar="KG")
-    p.add_argument("--height", type=float, default=1.75, metavar="M")
+    p.add_argument("--mass", type=float, default=DEFAULT_MASS_KG, metavar="KG")
+    p.add_argument("--height", type=float, default=DEFAULT_HEIGHT_M, metavar="M")
     p.add_argument("--table", choices=TABLES, default="winter")
     p.add_argument("--strides", type=int, default=2)
     p.add_argument("--rate", type=float, default=100.0, metavar="HZ")
@@ -60,7 +68,7 @@ def cmd_demo(a: argparse.Namespace) -> int:
     write_torques(
         result, out / "torques.csv", out / "torques.png", "Joint torques, built-in normal gait (fitted)"
     )
-    from gaitlab.plots import plot_series
+    from gaitlab.figures import plot_series
 
     plot_series(
         gait.time_s,

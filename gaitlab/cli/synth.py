@@ -141,7 +141,7 @@ def cmd_synth(a: argparse.Namespace) -> int:
         torques_path, walk.time_s, walk.stance, walk.torques_nm, comments={**comments, "units": "N·m"}
     )
     if a.plot is not None:
-        from gaitlab.plots import plot_comparison
+        from gaitlab.figures import plot_comparison
 
         ref_q = np.array([reference.state_at(t, s)[0] for t, s in zip(walk.time_s, walk.stance)])
         plot_comparison(

@@ -43,7 +43,7 @@ def cmd_angles(a: argparse.Namespace) -> int:
     kin = trial.kinematics
     gaitlab.write_table_csv(a.output, kin.time_s, kin.stance, kin.angles_rad)
     if a.plot is not None:
-        from gaitlab.plots import plot_series
+        from gaitlab.figures import plot_series
 
         plot_series(
             kin.time_s,
@@ -105,17 +105,14 @@ def cmd_id(a: argparse.Namespace) -> int:
     from gaitlab.dynamics import trial as pipeline
 
     trial = pipeline.load_trial(a.angles, forces=a.grf, static=a.static, max_gap=a.max_gap, trim=a.trim)
-    mass = a.mass if a.mass_given else None
-    height = a.height if a.height_given else None
-    body = pipeline.subject_body(trial, mass, height, a.table)
+    # None (not given) means the file's mass and height, and the pipeline's cut-off
+    body = pipeline.subject_body(trial, a.mass, a.height, a.table)
     mode: Literal["grf", "study"] = a.mode or ("grf" if trial.recording.force_plates else "study")
-    smoothing = (
-        smoothing_from(a) if a.cutoff_given or a.filter != "butterworth" else pipeline.MEASURED_SMOOTHING
-    )
+    smoothing = smoothing_from(a, default_cutoff_hz=pipeline.MEASURED_SMOOTHING.cutoff_hz)
     result = pipeline.trial_inverse_dynamics(trial, body, mode, smoothing)
     gaitlab.write_table_csv(a.output, result.time_s, result.stance, result.torques_nm)
     if a.plot is not None:
-        from gaitlab.plots import plot_series
+        from gaitlab.figures import plot_series
 
         plot_series(
             result.time_s,
