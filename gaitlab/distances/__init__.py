@@ -1,5 +1,6 @@
-"""Distances between gait sequences and between their ARMA models (arma → **distances** → study).
+"""Distances between gait sequences and between their ARMA models (synthesis → **distances** → study).
 
+* :mod:`~gaitlab.distances.arma`: ARMA (linear dynamical system) models identified by SVD.
 * :mod:`~gaitlab.distances.dtw`: multivariate dynamic time warping with Sakoe–Chiba and
   Itakura constraints, normalised by path length, on a small compiled core.
 * :mod:`~gaitlab.distances.subspace`: subspace angles between ARMA models (De Cock & De Moor)
@@ -9,6 +10,7 @@
 Sequences are (T, d) arrays, time first; a set is a list of them (:func:`as_sequence_set`).
 """
 
+from gaitlab.distances.arma import ARMAError, LinearDynamicalSystem, NotFittedError
 from gaitlab.distances.cdist import cdist_dtw, cdist_subspace, fit_bases
 from gaitlab.distances.dtw import BANDS, DTWAlignment, DTWError, band_mask, dtw, dtw_path
 from gaitlab.distances.sequences import SequenceError, as_sequence, as_sequence_set
@@ -24,8 +26,11 @@ from gaitlab.distances.subspace import (
 __all__ = [
     "BANDS",
     "METRICS",
+    "ARMAError",
     "DTWAlignment",
     "DTWError",
+    "LinearDynamicalSystem",
+    "NotFittedError",
     "SequenceError",
     "SubspaceBasis",
     "SubspaceError",

@@ -26,6 +26,7 @@ from typing import Any, Literal
 import numpy as np
 
 from gaitlab.distances import dtw_backend, gramians
+from gaitlab.distances.arma import PARAMETERS, LinearDynamicalSystem
 from gaitlab.distances.dtw import Band, band_rows, no_path_error, options
 from gaitlab.distances.sequences import as_sequence, as_sequence_set
 from gaitlab.distances.subspace import (
@@ -171,9 +172,6 @@ def fit_bases(items: Any, order: int | Literal["auto"] = 8, **fit_params: Any) -
             :class:`~gaitlab.distances.arma.LinearDynamicalSystem` (``order`` and ``fit_params``).
         order, fit_params: passed to :class:`~gaitlab.distances.arma.LinearDynamicalSystem`.
     """
-    # arma imports this package's sequence helper, so it is imported here rather than at the top
-    from gaitlab.distances.arma import PARAMETERS, LinearDynamicalSystem
-
     unknown = sorted(set(fit_params) - set(PARAMETERS))
     if unknown:
         raise SubspaceError(
