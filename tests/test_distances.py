@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import math
+import os
+import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 import scipy.linalg
 
+from gaitlab import compiled
 from gaitlab.distances.arma import LinearDynamicalSystem
 from gaitlab.distances import (
     DTWError,
@@ -279,14 +283,23 @@ CASES = [
 ]
 
 
+@pytest.fixture(scope="module")
+def dtw_c_core() -> object:
+    """The compiled DTW core, loaded when a test needs it (a run-time build is reported in the
+    warnings summary, not failed), or None with the NumPy fallback."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", compiled.CompiledCodeWarning)
+        return dtw_backend.c_library()
+
+
 @pytest.mark.parametrize(("n", "m", "band"), CASES)
 @pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_dtw_matches_plain_dynamic_programming(
-    n: int, m: int, band: str | None, backend: str, monkeypatch
+    n: int, m: int, band: str | None, backend: str, monkeypatch, dtw_c_core
 ) -> None:
     if backend == "numpy":
         monkeypatch.setattr(dtw_backend, "c_library", lambda: None)
-    elif dtw_backend.c_library() is None:
+    elif dtw_c_core is None:
         pytest.skip(f"compiled DTW core unavailable: {dtw_backend.backend_name()}")
     rng = np.random.default_rng(n * 100 + m)
     x, y = rng.standard_normal((n, 3)), rng.standard_normal((m, 3))
@@ -412,6 +425,57 @@ def test_cdist_dtw_numpy_backend_agrees(monkeypatch) -> None:
     compiled = cdist_dtw(seqs, band="itakura")
     monkeypatch.setattr(dtw_backend, "c_library", lambda: None)
     assert np.allclose(cdist_dtw(seqs, band="itakura"), compiled, rtol=0, atol=1e-12)
+
+
+def test_dtw_falls_back_to_numpy_with_a_warning(monkeypatch) -> None:
+    def unavailable(*args: object) -> None:
+        raise compiled.CoreUnavailable("no compiler to build it ('cc' not found)")
+
+    rng = np.random.default_rng(95)
+    x, y = rng.standard_normal((20, 3)), rng.standard_normal((17, 3))
+    expected = dtw(x, y, band="sakoe_chiba", radius=4)
+    monkeypatch.setattr(dtw_backend, "_STATE", {})
+    monkeypatch.setattr(compiled, "load", unavailable)
+    with pytest.warns(
+        compiled.CompiledCodeWarning,
+        match=r"compiled DTW core is unavailable \(no compiler to build it \('cc' not found\)\); DTW runs in NumPy",
+    ):
+        assert dtw(x, y, band="sakoe_chiba", radius=4) == pytest.approx(expected, rel=0, abs=1e-12)
+    assert dtw_backend.backend_name() == "numpy (no compiler to build it ('cc' not found))"
+
+
+def test_numpy_backend_asked_for_is_silent(monkeypatch) -> None:
+    monkeypatch.setattr(dtw_backend, "_STATE", {})
+    monkeypatch.setenv("GAITLAB_DTW_BACKEND", "numpy")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert dtw_backend.c_library() is None
+    assert dtw_backend.backend_name() == "numpy (GAITLAB_DTW_BACKEND=numpy)"
+
+
+def test_an_edited_core_is_rebuilt_into_the_cache_with_the_same_numbers(
+    monkeypatch, tmp_path: Path, dtw_c_core
+) -> None:
+    if dtw_c_core is None or shutil.which(os.environ.get("CC", "cc")) is None:
+        pytest.skip("needs the compiled DTW core and a C compiler")
+    rng = np.random.default_rng(96)
+    seqs = [rng.standard_normal((int(rng.integers(15, 40)), 3)) for _ in range(5)]
+    expected = cdist_dtw(seqs, band="itakura")
+    # as after an edit of dtw_core.c: the installed build no longer matches the shipped source
+    monkeypatch.setattr(compiled.Core, "source_tag", lambda self: "edited0123456789")
+    monkeypatch.setenv("GAITLAB_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(dtw_backend, "_STATE", {})
+    with pytest.warns(
+        compiled.CompiledCodeWarning, match=r"compiling dtw_core\.c into .*; this takes a second, once"
+    ):
+        rebuilt = cdist_dtw(seqs, band="itakura")
+    np.testing.assert_array_equal(rebuilt, expected)  # the same C, compiled at run time
+    assert dtw_backend._STATE["reason"].startswith("cache build")
+    assert len(list(tmp_path.glob("_dtw_core-*.so"))) == 1
+    monkeypatch.setattr(dtw_backend, "_STATE", {})  # a later process loads the cache build silently
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        np.testing.assert_array_equal(cdist_dtw(seqs, band="itakura"), expected)
 
 
 # --------------------------------------------------------------------------- sequences

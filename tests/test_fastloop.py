@@ -1,22 +1,37 @@
-"""The compiled RK4 phase loop equals the Python one, states, torques and failures alike."""
+"""The compiled RK4 phase loop equals the Python one, states, torques and failures alike; it
+is used only when built from the shipped source against the loaded Pinocchio, and says so when
+it is not there."""
 
 from __future__ import annotations
 
+import ctypes
+import re
+import warnings
+
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import gaitlab
-from gaitlab.synthesis import stepping_compiled as fastloop
+from gaitlab import compiled
 from gaitlab.dynamics.forward import SimulationDiverged
+from gaitlab.synthesis import stepping_compiled as fastloop
 from gaitlab.synthesis.stepping import HIP_HEIGHT_FRACTION
 from gaitlab.synthesis.stepping import integrate_phase as python_phase
-from gaitlab.synthesis.walk import NORMAL, _schedule
 from gaitlab.synthesis.tracking import DEFAULT_TRACKING, Tracking
+from gaitlab.synthesis.walk import NORMAL, _schedule
 from gaitlab.trajectory import from_trunk_pitch
 
-pytestmark = pytest.mark.skipif(
-    not fastloop.available(), reason=f"compiled fast loop unavailable: {fastloop.build_error()}"
-)
+
+@pytest.fixture(scope="module", autouse=True)
+def compiled_loop() -> None:
+    """Every test here needs the compiled loop: loaded when the tests run, not when they are
+    collected (a run-time build is reported in the warnings summary, not failed)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", compiled.CompiledCodeWarning)
+        if not fastloop.available():
+            pytest.skip(f"compiled stepping loop unavailable: {fastloop.build_error()}")
+
 
 STEP_S = 1e-3
 
@@ -109,11 +124,84 @@ def test_chain_with_a_sliding_root_is_left_to_python(body, reference) -> None:
     assert fastloop._handle(sliding.model) is None
 
 
-def test_aba_timing_baseline(model, reference) -> None:
-    sm = model["right"]
+def test_aba_baseline_runs_on_a_sagittal_chain_only(body, model, reference) -> None:
+    # bench_fd's floor: it runs in the core (a number, whatever the machine's speed) and
+    # declines a chain the core cannot copy; speed itself is measured by benchmarks/ only
     q, v = reference.state_at(0.1, "right")
-    seconds = fastloop.time_aba(sm, q, v, np.zeros(11), reps=200)
-    assert seconds is not None and 0 < seconds < 1e-3
+    seconds = fastloop.time_aba(model["right"], q, v, np.zeros(11), reps=10)
+    assert seconds is not None and np.isfinite(seconds) and seconds > 0
+    sliding = gaitlab.StanceModel.from_body(body, "right", root="sliding")
+    assert fastloop.time_aba(sliding, q, v, np.zeros(11), reps=10) is None
+
+
+def test_default_engine_runs_the_compiled_loop(body, reference) -> None:
+    from gaitlab.synthesis.walk import synthesize
+
+    assert fastloop.built()
+    auto = synthesize(body, reference, steps=2, step_s=5e-3)
+    python = synthesize(body, reference, steps=2, step_s=5e-3, engine="python")
+    assert (auto.metadata["engine"], python.metadata["engine"]) == ("compiled", "python")
+    np.testing.assert_allclose(auto.angles_rad, python.angles_rad, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("array", "dtype", "message"),
+    [
+        (np.zeros((4, 11))[:, ::2], np.float64, "C-contiguous float64 arrays, got a strided float64 array of shape (4, 6)"),
+        (np.zeros(3, dtype=np.int64), np.intc, "C-contiguous int32 arrays, got a C-contiguous int64 array of shape (3,)"),
+    ],
+    ids=["strided", "dtype"],
+)  # fmt: skip
+def test_arrays_the_core_would_misread_are_refused(array, dtype, message: str) -> None:
+    with pytest.raises(TypeError, match=re.escape(f"the compiled stepping loop expects {message}")):
+        fastloop._ptr(array, dtype)
+
+
+def test_a_build_for_another_pinocchio_is_not_used() -> None:
+    lib, where = compiled.ready(compiled.STEPPING_LOOP, pin.__version__)
+    assert lib is not None, where
+    # the installed extension (or cache build) records the Pinocchio its headers came from
+    lib.gaitlab_pinocchio_version.restype = ctypes.c_char_p
+    assert lib.gaitlab_pinocchio_version().decode() == pin.__version__
+    lib, why = compiled.ready(compiled.STEPPING_LOOP, "0.0.1")
+    assert lib is None
+    assert f"was built against Pinocchio {pin.__version__}, but Pinocchio 0.0.1 is loaded" in why
+
+
+def test_an_unbuilt_loop_warns_once_and_auto_keeps_python(monkeypatch) -> None:
+    for name, value in (("_lib", None), ("_tried", False), ("_warned", False)):
+        monkeypatch.setattr(fastloop, name, value)
+    monkeypatch.setattr(compiled, "ready", lambda *a: (None, "the extension is not installed"))
+    with pytest.warns(
+        compiled.CompiledCodeWarning,
+        match=r"stepping loop is not built \(the extension is not installed\); synthesis steps RK4 in Python",
+    ):
+        assert not fastloop.built()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert not fastloop.built()  # once a process
+
+
+def test_an_unavailable_loop_says_why(monkeypatch) -> None:
+    def fail(*args):
+        raise compiled.CoreUnavailable("no compiler to build it ('g++' not found)")
+
+    for name, value in (("_lib", None), ("_tried", False), ("_error", None)):
+        monkeypatch.setattr(fastloop, name, value)
+    monkeypatch.setattr(compiled, "load", fail)
+    with pytest.warns(compiled.CompiledCodeWarning, match=r"stepping loop is unavailable \(no compiler"):
+        assert not fastloop.available()
+    assert fastloop.build_error() == "no compiler to build it ('g++' not found)"
+
+
+def test_disabling_the_loop_is_silent(monkeypatch) -> None:
+    for name, value in (("_lib", None), ("_tried", False), ("_warned", False)):
+        monkeypatch.setattr(fastloop, name, value)
+    monkeypatch.setenv("GAITLAB_NO_FASTLOOP", "1")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert not fastloop.built() and not fastloop.available()
+    assert fastloop.build_error() == "disabled by GAITLAB_NO_FASTLOOP"
 
 
 @pytest.mark.parametrize("stance", ["right", "left"])

@@ -1,12 +1,16 @@
-// Compiled inner loop of gait synthesis (synthesis → **_fastloop.cpp**, built by fastloop.py).
+// Compiled inner loop of gait synthesis (synthesis → stepping_compiled.py → **stepping_compiled.cpp**),
+// built by pip install as the extension gaitlab.synthesis._stepping_compiled, else at run time
+// into the cache (gaitlab/compiled.py has the one recipe for both). Header-only on Pinocchio:
+// nothing of its library is linked, so the build is tied to the loaded Pinocchio only by its
+// version, which gaitlab_pinocchio_version() reports and stepping_compiled.py checks.
 //
 // One stance phase of classic RK4 under the PD-tracking torque law
 //     tau = tau_ff[j] + Kp (q_ref[j] - q) + Kd (v_ref[j] - v),   qdd = ABA(q, v, tau),
-// exactly as gaitlab.synthesis.walk._integrate_phase does it in Python, in the model's own
+// exactly as gaitlab.synthesis.stepping.integrate_phase does it in Python, in the model's own
 // coordinate order, with Pinocchio's ABA (world convention).
 //
 // The model is rebuilt here joint by joint from the numbers of the Python pinocchio.Model.
-// Every joint of a sagittal chain turns about the y axis of its frame: fastloop.py hands over
+// Every joint of a sagittal chain turns about the y axis of its frame: stepping_compiled.py hands over
 // the chain with each reversed (-y) joint's frame turned half a turn about x, so that all
 // joints are Pinocchio's JointModelRY and the model can use a joint collection holding that
 // one joint type (plus the mimic joint Pinocchio's model code requires). The joint visitors
@@ -14,14 +18,24 @@
 //
 // C ABI only (extern "C"), called through ctypes; all arrays are C-contiguous doubles.
 
+#ifdef GAITLAB_EXTENSION
+  #define PY_SSIZE_T_CLEAN
+  #include <Python.h> // first, as Python requires
+#endif
+
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <new>
 #include <string>
 
+#include <pinocchio/config.hpp>
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
+
+#ifndef GAITLAB_SOURCE_TAG
+  #define GAITLAB_SOURCE_TAG ""
+#endif
 
 namespace
 {
@@ -290,4 +304,28 @@ double fl_time_aba(void * handle, const double * q, const double * v, const doub
   return std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(reps);
 }
 
+// Hash of the source this library was built from, which gaitlab.compiled compares with the shipped file.
+const char * gaitlab_source_tag()
+{
+  return GAITLAB_SOURCE_TAG;
+}
+
+// The Pinocchio whose headers this library was compiled against.
+const char * gaitlab_pinocchio_version()
+{
+  return PINOCCHIO_VERSION;
+}
+
 } // extern "C"
+
+#ifdef GAITLAB_EXTENSION
+// A module with no Python API (stepping_compiled.py calls the functions above through ctypes):
+// the init function only makes the library a valid extension module, installed and found like
+// any other.
+static PyModuleDef stepping_compiled_module = {PyModuleDef_HEAD_INIT, "_stepping_compiled", nullptr, 0, nullptr};
+
+PyMODINIT_FUNC PyInit__stepping_compiled()
+{
+  return PyModule_Create(&stepping_compiled_module);
+}
+#endif

@@ -1,54 +1,47 @@
-"""Compiled RK4 inner loop for gait synthesis (synthesis → **fastloop** → _fastloop.cpp).
+"""Compiled RK4 inner loop for gait synthesis (synthesis → **stepping_compiled** → stepping_compiled.cpp).
 
 :func:`integrate_phase` runs :func:`gaitlab.synthesis.stepping.integrate_phase` compiled (None when it can't):
 same arguments, same returned ``(qs, vs, taus, stop)`` (the heel-strike step included), same
 :class:`~gaitlab.dynamics.forward.SimulationDiverged` at the same time with the same message, but the
-RK4 stages and Pinocchio's ABA run in C++ (``_fastloop.cpp``) instead of one Python call per
+RK4 stages and Pinocchio's ABA run in C++ (``stepping_compiled.cpp``) instead of one Python call per
 stage. The C++ model is the Python model's chain with every joint turned into a revolute-y
 joint (see :func:`_handle`), so Pinocchio's model is instantiated over one joint type.
 :func:`built` says whether the library is ready without building it (``engine="auto"``);
 :func:`time_aba` times one ABA call in the core, the benchmark's baseline.
 
-The C++ source is compiled at first use with the system ``g++`` against the Pinocchio and
-Eigen headers of the ``pin`` and ``cmeel-eigen`` wheels (their ``cmeel.prefix``) into a cache
-directory (``$GAITLAB_CACHE_DIR`` or ``~/.cache/gaitlab``), keyed by a hash of the source, the
-Pinocchio version and the flags; the library is written under a temporary name and renamed
-into place, so parallel processes never load a half-written file. When anything is missing
-(no compiler, no headers, a failed build) :func:`available` is False and callers keep the
-Python loop.
+The C++ source is header-only on Pinocchio. ``pip install`` compiles it against the Pinocchio,
+Boost and Eigen headers of the ``pin`` and ``cmeel-eigen`` wheels as the extension
+``gaitlab.synthesis._stepping_compiled``, which records the Pinocchio version it was compiled
+against; it is used only when that is the loaded Pinocchio's version (and its source the one
+shipped). Otherwise :func:`available` compiles it once into the cache against the loaded
+Pinocchio's headers (:mod:`gaitlab.compiled`: the one build and cache rule for both compiled
+cores). When neither works (no compiler, no headers, a failed build) :func:`available` is
+False, callers keep the Python loop, and a :class:`~gaitlab.compiled.CompiledCodeWarning`
+says why (``GAITLAB_NO_FASTLOOP=1`` turns the compiled loop off without one).
 """
 
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
-import shutil
-import subprocess
-import tempfile
 import threading
 import weakref
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from gaitlab import compiled
+
 __all__ = ["available", "build_error", "built", "integrate_phase", "time_aba"]
 
-_SOURCE = Path(__file__).with_name("stepping_compiled.cpp")
-_DEFINES = (
-    "NDEBUG",  # a release build, as the wheel: no debug asserts (they abort on NaN states)
-    "BOOST_MPL_LIMIT_LIST_SIZE=30",
-    "BOOST_MPL_LIMIT_VECTOR_SIZE=30",
-    "BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
-    "BOOST_FUSION_INVOKE_MAX_ARITY=12",
-)
 _MARGIN = 1e-9  # pre-screen slack; gaitlab.synthesis.stepping.check_fall has the last word
+_SLOWER = "synthesis steps RK4 in Python, about 3x slower"
 
 _lib: Any = None
 _error: str | None = None
 _tried = False
+_warned = False  # the auto engine's "not built" warning, once a process
 _handles: dict[int, Any] = {}  # id(pinocchio.Model) -> C model handle
 # ctypes lets go of the GIL during a call and a handle holds one Pinocchio Data: one call at a time
 _busy: dict[int, threading.Lock] = {}  # id(pinocchio.Model) -> its handle's lock
@@ -61,84 +54,22 @@ _P = ctypes.c_void_p  # arrays go over as raw addresses (``ndarray.ctypes.data``
 _FLIP = np.diag([1.0, -1.0, -1.0])  # half a turn about x: turns a -y joint axis into +y
 
 
-def _cache_dir() -> Path:
-    root = os.environ.get("GAITLAB_CACHE_DIR")
-    return Path(root) if root else Path.home() / ".cache" / "gaitlab"
-
-
-def _prefix() -> Path:
-    """The install prefix of the loaded Pinocchio (the wheels' ``cmeel.prefix``)."""
-    # found from pinocchio's own path: importing cmeel would leave a temporary directory behind
-    for parent in Path(pin.__file__).resolve().parents:
-        if (parent / "include" / "pinocchio").is_dir() and (parent / "lib").is_dir():
-            return parent
-    raise RuntimeError(f"no Pinocchio headers in any folder above {pin.__file__}")
-
-
-def _command(prefix: Path, out: Path) -> list[str]:
-    return [
-        os.environ.get("CXX", "g++"),
-        "-O3",
-        "-std=c++17",
-        "-fPIC",
-        "-shared",
-        *(f"-D{d}" for d in _DEFINES),
-        f"-I{prefix / 'include'}",
-        f"-I{prefix / 'include' / 'eigen3'}",
-        str(_SOURCE),
-        "-o",
-        str(out),
-        f"-L{prefix / 'lib'}",
-        f"-Wl,-rpath,{prefix / 'lib'}",
-        "-lpinocchio_default",
-    ]
-
-
-def _target(prefix: Path) -> Path:
-    """Where the library for this source, Pinocchio version and command lives in the cache."""
-    key = hashlib.sha256()
-    key.update(_SOURCE.read_bytes())
-    key.update(pin.__version__.encode())
-    key.update(" ".join(_command(prefix, Path("out"))).encode())
-    return _cache_dir() / f"_fastloop-{key.hexdigest()[:16]}.so"
-
-
 def built() -> bool:
-    """True when the compiled core is loaded or already in the cache: usable with no build wait."""
+    """True when the compiled core is loaded, installed for this Pinocchio, or in the cache:
+    usable with no build wait. False warns once (unless ``GAITLAB_NO_FASTLOOP`` is set)."""
+    global _warned
     if _lib is not None:
         return True
     if _tried or os.environ.get("GAITLAB_NO_FASTLOOP"):
         return False
-    try:
-        return _target(_prefix()).exists()
-    except RuntimeError:
-        return False
-
-
-def _build() -> Path:
-    """Path of the compiled library, compiling it first if the cache has none."""
-    prefix = _prefix()
-    if not (prefix / "include" / "eigen3" / "Eigen").is_dir():
-        raise RuntimeError(
-            f"no Eigen headers under {prefix / 'include' / 'eigen3'} (pip install cmeel-eigen)"
+    lib, why = compiled.ready(compiled.STEPPING_LOOP, pin.__version__)
+    if lib is None and not _warned:
+        _warned = True
+        compiled.warn(
+            f"gaitlab: the compiled stepping loop is not built ({why}); {_SLOWER}. Reinstalling "
+            "gaitlab builds it, or once into the cache: gaitlab.synthesis.stepping_compiled.available()"
         )
-    if shutil.which(os.environ.get("CXX", "g++")) is None:
-        raise RuntimeError("no C++ compiler (g++ or $CXX) on PATH")
-    target = _target(prefix)
-    if target.exists():
-        return target
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
-    os.close(fd)
-    try:
-        run = subprocess.run(_command(prefix, Path(tmp)), capture_output=True, text=True)
-        if run.returncode != 0:
-            raise RuntimeError(f"compiling {_SOURCE.name} failed:\n{run.stderr[-4000:]}")
-        os.replace(tmp, target)  # atomic: a racing process loads either build, both complete
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return target
+    return lib is not None
 
 
 def _load() -> Any:
@@ -150,9 +81,10 @@ def _load() -> Any:
         _error = "disabled by GAITLAB_NO_FASTLOOP"
         return None
     try:
-        lib = ctypes.CDLL(str(_build()))
-    except Exception as exc:  # no compiler, no headers, failed build: keep the Python loop
-        _error = f"{type(exc).__name__}: {exc}"
+        lib, _ = compiled.load(compiled.STEPPING_LOOP, pin.__version__)
+    except compiled.CoreUnavailable as exc:  # no compiler, no headers, failed build: the Python loop
+        _error = str(exc)
+        compiled.warn(f"gaitlab: the compiled stepping loop is unavailable ({exc}); {_SLOWER}")
         return None
     lib.fl_model_new.restype = ctypes.c_void_p
     lib.fl_model_new.argtypes = [ctypes.c_int, *([_P] * 5)]
@@ -179,7 +111,8 @@ def _load() -> Any:
 
 
 def available() -> bool:
-    """True when the compiled core is built (or could be built now) and loaded."""
+    """True when the compiled core is loaded, compiling it into the cache first if no install
+    or cache build fits (a :class:`~gaitlab.compiled.CompiledCodeWarning` says so)."""
     return _load() is not None
 
 
@@ -188,9 +121,18 @@ def build_error() -> str | None:
     return _error
 
 
-def _ptr(a: np.ndarray) -> int:
-    """Address of a C-contiguous array's data (checked: the C side reads it row by row)."""
-    assert a.flags.c_contiguous
+def _ptr(a: np.ndarray, dtype: type = np.float64) -> int:
+    """Address of the data of an array that the C side reads row by row as ``dtype``.
+
+    Raises:
+        TypeError: ``a`` is not C-contiguous or not of ``dtype`` (the C side would misread it).
+    """
+    if not a.flags.c_contiguous or a.dtype != dtype:
+        layout = "C-contiguous" if a.flags.c_contiguous else "strided"
+        raise TypeError(
+            f"the compiled stepping loop expects C-contiguous {np.dtype(dtype).name} arrays, "
+            f"got a {layout} {a.dtype.name} array of shape {a.shape}"
+        )
     return a.ctypes.data
 
 
@@ -242,7 +184,9 @@ def _handle(model: Any) -> Any:
         inertias[i] = np.r_[y.mass, f.T @ y.lever, (f.T @ y.inertia @ f).ravel()]
     armature = np.ascontiguousarray(model.armature, dtype=float)
     gravity = np.r_[model.gravity.linear, model.gravity.angular]
-    ptr = lib.fl_model_new(nj, _ptr(parents), _ptr(placements), _ptr(inertias), _ptr(armature), _ptr(gravity))
+    ptr = lib.fl_model_new(
+        nj, _ptr(parents, np.intc), _ptr(placements), _ptr(inertias), _ptr(armature), _ptr(gravity)
+    )
     if not ptr:
         return None
     _handles[key] = ptr
@@ -363,8 +307,8 @@ def integrate_phase(
     with _busy[id(sm.model)]:
         bad = _lib.fl_rk4(
             handle, n, h, _ptr(q0), _ptr(v0), _ptr(ff), _ptr(qr), _ptr(vr), _ptr(kpm), _ptr(kdm),
-            hip_id, first, _ptr(joints), _ptr(points), pivot_z, floor_z,
-            _ptr(qs), _ptr(vs), _ptr(taus), _ptr(hip_z), _ptr(stop),
+            hip_id, first, _ptr(joints, np.intc), _ptr(points), pivot_z, floor_z,
+            _ptr(qs), _ptr(vs), _ptr(taus), _ptr(hip_z), _ptr(stop, np.int64),
         )  # fmt: skip
     if bad == -2:
         return None
