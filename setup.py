@@ -1,28 +1,28 @@
 """Builds gaitlab's two compiled cores as extension modules; everything else is in pyproject.toml.
 
 The recipes (sources, flags, headers) are those of ``gaitlab/compiled.py``, which also builds
-them at run time when an install could not: that file is run here on its own, as the package
-cannot be imported before its dependencies are installed. Both extensions are optional: where
+them at run time when an install could not. Both extensions are optional: where
 one fails to build (no compiler, no Pinocchio or Eigen headers) the install goes on and gaitlab
 says at run time which slower path it takes.
 """
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import sys
+import types
 from pathlib import Path
 from typing import Any
 
 from setuptools import Extension, setup
 
 _HERE = Path(__file__).resolve().parent
-_spec = importlib.util.spec_from_file_location("_gaitlab_compiled", _HERE / "gaitlab" / "compiled.py")
-if _spec is None or _spec.loader is None:
-    raise RuntimeError(f"cannot read the build recipes in {_HERE / 'gaitlab' / 'compiled.py'}")
-compiled = importlib.util.module_from_spec(_spec)
-sys.modules[_spec.name] = compiled  # dataclasses look their module up while the file runs
-_spec.loader.exec_module(compiled)
+# gaitlab/compiled.py (with the standard-library-only modules it imports) runs without
+# gaitlab/__init__.py, which needs the dependencies that are not installed yet
+_package = types.ModuleType("gaitlab")
+_package.__path__ = [str(_HERE / "gaitlab")]
+sys.modules["gaitlab"] = _package
+compiled = importlib.import_module("gaitlab.compiled")
 
 
 def extension(core: Any) -> Extension | None:
