@@ -13,8 +13,9 @@ command, written under a unique temporary name and renamed into place so that pa
 processes never load half a file. A run-time build says so first with a
 :class:`CompiledCodeWarning`; the callers warn the same way when they fall back to Python.
 
-Only the standard library is imported here: ``setup.py`` runs this file on its own, before
-gaitlab's dependencies are installed.
+Only the standard library (and gaitlab modules that import nothing else) may be imported here:
+``setup.py`` imports this module without ``gaitlab/__init__.py``, before gaitlab's dependencies
+are installed.
 """
 
 from __future__ import annotations
