@@ -34,6 +34,8 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
+from gaitlab.errors import CompiledCodeWarning, CoreUnavailable
+
 __all__ = [
     "DTW_CORE",
     "STEPPING_LOOP",
@@ -47,14 +49,6 @@ __all__ = [
 ]
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
-
-
-class CompiledCodeWarning(UserWarning):
-    """A compiled core is being built at run time, or is unavailable and a slower path runs."""
-
-
-class CoreUnavailable(RuntimeError):
-    """A compiled core can be neither loaded nor built here; the message says why."""
 
 
 def warn(message: str) -> None:

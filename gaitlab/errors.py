@@ -3,6 +3,9 @@
 Every error gaitlab raises on purpose derives from :class:`GaitlabError`. Subclasses carry the
 context a user needs to fix the input (file, column, joint, frame range, valid names). Errors of
 Pinocchio, yourdfpy and file formats are re-raised as gaitlab errors with the original chained.
+
+This module imports only the standard library: ``setup.py`` loads it (through
+:mod:`gaitlab.compiled`) before any dependency is installed.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ __all__ = [
     "AxesError",
     "BatchError",
     "ChecksumError",
+    "CompiledCodeWarning",
+    "CoreUnavailable",
     "DataNotFound",
     "DownloadError",
     "DTWError",
@@ -201,6 +206,17 @@ class DTWError(GaitlabError, ValueError):
 
 class SimilarityError(GaitlabError, ValueError):
     """A distance matrix, its labels or its groups cannot be evaluated."""
+
+
+# --- Compiled cores -----------------------------------------------------------------------------
+
+
+class CompiledCodeWarning(GaitlabError, UserWarning):
+    """A compiled core is being built at run time, or is unavailable and a slower path runs."""
+
+
+class CoreUnavailable(GaitlabError, RuntimeError):
+    """A compiled core can be neither loaded nor built here; the message says why."""
 
 
 # --- On top: figures, viewer, batch, datasets --------------------------------------------------
