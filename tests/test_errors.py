@@ -39,3 +39,22 @@ def test_the_stage_modules_raise_the_same_classes_they_re_export() -> None:
     assert LoadError is errors.LoadError
     assert issubclass(errors.WorkerCrashed, errors.BatchError)
     assert issubclass(errors.NotFittedError, errors.ARMAError)
+
+
+def test_errors_and_the_build_helper_import_only_the_standard_library() -> None:
+    """setup.py loads gaitlab.compiled, and through it gaitlab.errors, before any dependency exists."""
+    import ast
+    import sys
+    from pathlib import Path
+
+    package = Path(errors.__file__).parent
+    for name in ("errors.py", "compiled.py"):
+        tree = ast.parse((package / name).read_text())
+        top = [
+            (a.name if isinstance(node, ast.Import) else node.module or "").split(".")[0]
+            for node in tree.body
+            if isinstance(node, (ast.Import, ast.ImportFrom))
+            for a in (node.names if isinstance(node, ast.Import) else [node])
+        ]
+        outside = sorted({m for m in top if m not in sys.stdlib_module_names and m not in ("gaitlab", "__future__")})
+        assert not outside, f"gaitlab/{name} imports {outside} at module level"
