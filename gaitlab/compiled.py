@@ -29,12 +29,12 @@ import re
 import shutil
 import subprocess
 import sys
-import tempfile
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 from gaitlab.errors import CompiledCodeWarning, CoreUnavailable
+from gaitlab.files import atomic_path, user_cache_dir
 
 __all__ = [
     "DTW_CORE",
@@ -151,12 +151,10 @@ def header_version(prefix: Path) -> str:
 
 
 def cache_dir() -> Path:
-    """``$GAITLAB_CACHE_DIR``, else the user cache ``$XDG_CACHE_HOME/gaitlab``, with ``~/.cache``
-    when ``XDG_CACHE_HOME`` is unset, empty or relative (as the XDG spec says)."""
+    """``$GAITLAB_CACHE_DIR``, else gaitlab's folder in the user cache (:func:`gaitlab.files.user_cache_dir`)."""
     if os.environ.get("GAITLAB_CACHE_DIR"):
         return Path(os.environ["GAITLAB_CACHE_DIR"]).expanduser()
-    xdg = os.environ.get("XDG_CACHE_HOME", "")
-    return (Path(xdg) if xdg and Path(xdg).is_absolute() else Path.home() / ".cache") / "gaitlab"
+    return user_cache_dir()
 
 
 def _command(core: Core, out: Path) -> list[str]:
@@ -259,21 +257,14 @@ def load(core: Core, pinocchio: str | None = None) -> tuple[ctypes.CDLL, str]:
         f"gaitlab: compiling {core.source_name} into {target.parent} ({why}); this takes {core.build_time}, once"
     )
     try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}-", suffix=".so", dir=target.parent)
-        os.close(fd)
-    except OSError as exc:
-        raise CoreUnavailable(f"{why}; cannot write to the cache {target.parent}: {exc}") from exc
-    try:
-        run = subprocess.run(_command(core, Path(tmp)), capture_output=True, text=True, timeout=900)
-        if run.returncode != 0:
-            raise CoreUnavailable(f"{why}; compiling {core.source_name} failed:\n{run.stderr[-4000:]}")
-        os.replace(tmp, target)  # atomic: a racing process loads one complete build or the other
+        with atomic_path(target) as temp:  # a racing process loads one complete build or the other
+            run = subprocess.run(_command(core, temp), capture_output=True, text=True, timeout=900)
+            if run.returncode != 0:
+                raise CoreUnavailable(f"{why}; compiling {core.source_name} failed:\n{run.stderr[-4000:]}")
     except (OSError, subprocess.SubprocessError) as exc:
-        raise CoreUnavailable(f"{why}; compiling {core.source_name} failed: {exc}") from exc
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        raise CoreUnavailable(
+            f"{why}; compiling {core.source_name} into {target.parent} failed: {exc}"
+        ) from exc
     try:
         lib = _open(target)
     except OSError as exc:

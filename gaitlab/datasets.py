@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import BinaryIO, Literal, NamedTuple
 
 from gaitlab.errors import ChecksumError, DataNotFound, DownloadError, UnknownDataset
-from gaitlab.files import atomic_path
+from gaitlab.files import atomic_path, user_cache_dir
 
 __all__ = [
     "ChecksumError",
@@ -179,9 +179,7 @@ def data_dir(explicit: str | os.PathLike[str] | None = None) -> Path:
         return Path(explicit).expanduser()
     if os.environ.get(ENV_VAR):
         return Path(os.environ[ENV_VAR]).expanduser()
-    cache = os.environ.get("XDG_CACHE_HOME", "")
-    root = Path(cache) if cache and Path(cache).is_absolute() else Path.home() / ".cache"
-    return root / "gaitlab"
+    return user_cache_dir()
 
 
 def list_datasets() -> tuple[Dataset, ...]:

@@ -26,7 +26,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["TEMP_SUFFIX", "atomic_open", "atomic_path", "is_temporary", "write_atomic"]
+__all__ = ["TEMP_SUFFIX", "atomic_open", "atomic_path", "is_temporary", "user_cache_dir", "write_atomic"]
 
 #: Suffix of every temporary file; a name starting with "." and ending so is a leftover.
 TEMP_SUFFIX = ".tmp"
@@ -34,6 +34,13 @@ TEMP_SUFFIX = ".tmp"
 # new files get the permissions of open(): 0o666 less the process umask (mkstemp's are 0o600)
 _UMASK = os.umask(0o022)
 os.umask(_UMASK)
+
+
+def user_cache_dir() -> Path:
+    """gaitlab's folder in the user cache: ``$XDG_CACHE_HOME/gaitlab``, with ``~/.cache`` when
+    ``XDG_CACHE_HOME`` is unset, empty or relative (as the XDG spec says)."""
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    return (Path(xdg) if xdg and Path(xdg).is_absolute() else Path.home() / ".cache") / "gaitlab"
 
 
 def is_temporary(name: str) -> bool:

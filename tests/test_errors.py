@@ -48,7 +48,7 @@ def test_errors_and_the_build_helper_import_only_the_standard_library() -> None:
     from pathlib import Path
 
     package = Path(errors.__file__).parent
-    for name in ("errors.py", "compiled.py"):
+    for name in ("errors.py", "files.py", "compiled.py"):
         tree = ast.parse((package / name).read_text())
         top = [
             (a.name if isinstance(node, ast.Import) else node.module or "").split(".")[0]

@@ -1,7 +1,7 @@
 """Walking conditions: loads on the body and changes to the replayed reference."""
 
-from gaitlab.loads.base import Condition, LoadError, Normal
 from gaitlab.loads.backpack import Backpack
+from gaitlab.loads.base import Condition, LoadError, Normal
 from gaitlab.loads.limp import AntalgicLimp, StiffKnee
 from gaitlab.loads.thigh import ThighLoad
 
