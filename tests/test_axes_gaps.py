@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib
 from pathlib import Path
 
 import numpy as np
@@ -11,9 +10,11 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from gaitlab.errors import GaitlabError, GapError, MarkerNotFound, ShapeError
+from gaitlab.io.c3d import read_c3d
+from gaitlab.io.recording import Event, ForcePlate, Recording
 from gaitlab.kinematics.axes import AxesError, align, sagittal
 from gaitlab.kinematics.gaps import Gap, GapReport, TrimError, fill_gaps
-from gaitlab.io.recording import Event, ForcePlate, Recording
+from tests._c3d_files import write_walk_c3d
 
 # -- a synthetic walker in world axes (x forward, z up, y left) ---------------------------------
 
@@ -235,15 +236,24 @@ def test_bmc_overground_trials(data_dir: Path, trial: str) -> None:
 
 
 def test_kineticstoolkit_z_up_c3d(data_dir: Path) -> None:
-    try:
-        c3d = importlib.import_module("gaitlab.io.c3d")
-    except ImportError:
-        pytest.skip("the C3D reader gaitlab.io.c3d is not written yet")
-    aligned = align(c3d.read_c3d(data_dir / "kineticstoolkit" / "walk.c3d"))
+    aligned = align(read_c3d(data_dir / "kineticstoolkit" / "walk.c3d"))
     pelvis, heel = _first(aligned, "ASI", "PSI"), _first(aligned, "HEE")
     assert pelvis[-1, 0] - pelvis[0, 0] > 1.0
     assert np.all(pelvis[:, 2] - heel[:, 2] > 0.6)
     assert aligned.metadata["axes"]["rotation"][2] @ [0.0, 0.0, 1.0] > np.cos(np.radians(2.0))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_written_c3d_in_turned_lab_axes_aligns_back(tmp_path: Path, seed: int) -> None:
+    rec = read_c3d(write_walk_c3d(tmp_path / "walk.c3d").path)  # written z up, walking along +x
+    q = Rotation.random(random_state=seed).as_matrix()
+    aligned = align(to_lab(rec, q))
+    axes = aligned.metadata["axes"]
+    assert (axes["vertical_from"], axes["forward_from"]) == ("plate_corners", "pelvis_path")
+    np.testing.assert_allclose(axes["rotation"], q.T, atol=1e-9)
+    np.testing.assert_allclose(aligned.points_m, rec.points_m, atol=1e-9)
+    for back, truth in zip(aligned.force_plates, rec.force_plates, strict=True):
+        np.testing.assert_allclose(back.force_n, truth.force_n, atol=1e-9)
 
 
 # -- gap filling ---------------------------------------------------------------------------------

@@ -25,6 +25,7 @@ from gaitlab.io import write_table_csv
 from gaitlab.kinematics import EventError
 from gaitlab.synthesis.normal_gait import normal_gait
 from tests._bad_files import corrupted_copy, drop_trc_column, inverted_copy, set_trc_units, truncated_copy
+from tests._c3d_files import N_FRAMES, write_walk_c3d
 
 WALK_TRC = "bmc/walk1.trc"
 WALK_C3D = "kineticstoolkit/walk.c3d"
@@ -142,6 +143,12 @@ def _angles_cell(row: int, column: int, text: str) -> Callable[[str], str]:
     return edit
 
 
+def _synthetic_c3d(folder: Path, edit: Callable[[bytes], bytes]) -> None:
+    """The synthetic walk of :mod:`tests._c3d_files` as ``walk.c3d``, its bytes passed through ``edit``."""
+    path = write_walk_c3d(folder / "walk.c3d").path
+    path.write_bytes(edit(path.read_bytes()))
+
+
 def _subject(folder: Path, text: str) -> None:
     (folder / "subject.json").write_text(text)
 
@@ -162,10 +169,10 @@ def _swap_rows(rows: list[list[str]]) -> list[list[str]]:
 
 
 CASES: dict[str, Case] = {
-    # C3D, cut and flipped
+    # C3D, cut and flipped: from the real walk.c3d, or written here (no shared data needed)
     "c3d_truncated_header": Case(
-        lambda f, d: (f / "walk.c3d").write_bytes((d / WALK_C3D).read_bytes()[:300]),
-        FormatError, r"walk\.c3d: truncated C3D header: 300 bytes, a header block has 512",
+        lambda f, d: _synthetic_c3d(f, lambda raw: raw[:300]),
+        FormatError, r"walk\.c3d: truncated C3D header: 300 bytes, a header block has 512", False,
     ),
     "c3d_truncated_half": Case(
         lambda f, d: truncated_copy(d / WALK_C3D, f / "walk.c3d", 0.5),
@@ -180,8 +187,8 @@ CASES: dict[str, Case] = {
         FormatError, r"walk\.c3d: byte 516: processor type 217, expected 84, 85 or 86",
     ),
     "c3d_wrong_magic_byte": Case(
-        lambda f, d: (f / "walk.c3d").write_bytes(bytes([2, 0]) + (d / WALK_C3D).read_bytes()[2:]),
-        FormatError, r"walk\.c3d: not a C3D file: header byte 2 is 0, expected 80",
+        lambda f, d: _synthetic_c3d(f, lambda raw: bytes([2, 0]) + raw[2:]),
+        FormatError, r"walk\.c3d: not a C3D file: header byte 2 is 0, expected 80", False,
     ),
     "c3d_flipped_marker_labels": Case(
         lambda f, d: inverted_copy(d / WALK_C3D, f / "walk.c3d", 1024, 2),
@@ -190,6 +197,19 @@ CASES: dict[str, Case] = {
     "c3d_flipped_units": Case(
         lambda f, d: inverted_copy(d / WALK_C3D, f / "walk.c3d", 512, 73),
         FormatError, r"walk\.c3d: no units declared and no frame has two markers seen",
+    ),
+    # more C3D written here
+    "c3d_synthetic_truncated": Case(
+        lambda f, d: _synthetic_c3d(f, lambda raw: raw[: int(0.6 * len(raw))]),
+        FormatError, rf"walk\.c3d: truncated: the header declares {N_FRAMES} frames but the file holds \d+", False,
+    ),
+    "c3d_synthetic_duplicate_labels": Case(
+        lambda f, d: write_walk_c3d(f / "walk.c3d", rename={"RPSI": "LPSI"}),
+        FormatError, r"walk\.c3d: duplicate point labels LPSI in POINT:LABELS", False,
+    ),
+    "c3d_synthetic_declared_metres_holds_mm": Case(
+        lambda f, d: write_walk_c3d(f / "walk.c3d", units="mm", declared_units="m"),
+        UnitsError, r"walk\.c3d: declared units 'm' but markers span \d+\.\d m; the data look like millimetres", False,
     ),
     "c3d_empty": Case(lambda f, d: (f / "walk.c3d").write_bytes(b""), FormatError, r"walk\.c3d: empty file", False),
     "c3d_random_bytes": Case(
@@ -364,16 +384,20 @@ def corpus(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFact
     _angles(good)
     _subject(good, '{"mass_kg": 70, "height_m": 1.75}')
     summary = run_batch(root / "cases", root / "out", workers=2, progress=False)
-    return root, built, {r.trial: r for r in summary.results}
+    return root, built, {r.trial: r for r in summary.results}, summary
 
 
-def test_corpus_is_large_enough():
-    assert len(CASES) >= 30
+def test_the_batch_reports_each_case_once_and_only_the_good_trial_passes(corpus):
+    root, built, _, summary = corpus
+    folders = sorted(r.trial.split("/")[0] for r in summary.results)
+    assert folders == sorted([*built, "zz_good"]), "a case was lost or reported twice"
+    assert summary.count("failed") == len(built) and summary.count("ok") == 1
+    assert summary.exit_code == 1
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_bad_input_raises_named_error(corpus, name):
-    root, built, _ = corpus
+    root, built, _, _ = corpus
     if name not in built:
         pytest.skip("needs the real recordings (GAITLAB_DATA)")
     case = CASES[name]
@@ -385,7 +409,7 @@ def test_bad_input_raises_named_error(corpus, name):
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_bad_input_fails_alone_in_a_batch(corpus, name):
-    root, built, results = corpus
+    root, built, results, _ = corpus
     if name not in built:
         pytest.skip("needs the real recordings (GAITLAB_DATA)")
     case = CASES[name]

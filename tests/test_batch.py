@@ -15,14 +15,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gaitlab.batch import BatchError, Progress, TrialParameters, TrialTimeout, discover_trials, run_batch
 from gaitlab.batch import matrix as batch_matrix
-from gaitlab.batch import BatchError, TrialParameters, TrialTimeout, _Progress, discover_trials, run_batch
 from gaitlab.batch.matrix import MatrixError, blockwise_matrix
 from gaitlab.distances import cdist_dtw, cdist_subspace
+from gaitlab.dynamics.trial import load_trial, subject_body, trial_inverse_dynamics
 from gaitlab.io import read_angles_csv, read_table_csv, write_table_csv
 from gaitlab.kinematics import cut_cycles
 from gaitlab.synthesis.normal_gait import normal_gait
-from gaitlab.dynamics.trial import load_trial, subject_body, trial_inverse_dynamics
 from tests._bad_files import flipped_copy
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -212,31 +212,45 @@ def test_sigkill_mid_run_then_rerun_equals_an_uninterrupted_run(data_dir, tmp_pa
 # --- one bad trial never stops the others ---------------------------------------------------------
 
 
-def test_a_trial_that_crashes_its_worker_is_isolated(data_dir, tmp_path):
+def dies_in_trial_crash(data_dir, inputs, params, timeout_s):
+    """The workers' trial function, except that the worker given trial ``crash`` kills itself.
+
+    Module level, so that the pool sends it to its workers by reference: they import it from
+    here and call the real function of :mod:`gaitlab.batch.workers`, which is not patched there.
+    """
+    from gaitlab.batch import workers
+
+    if inputs.name == "crash":
+        os.kill(os.getpid(), signal.SIGKILL)  # dies without a word, as a crash in native code does
+    return workers._guarded(data_dir, inputs, params, timeout_s)
+
+
+def test_a_trial_that_crashes_its_worker_is_isolated(tmp_path, monkeypatch):
+    from gaitlab.batch import workers
+
+    for name in ("before", "crash", "after"):
+        angles_trial(tmp_path / "data", name)
+    monkeypatch.setattr(workers, "_guarded", dies_in_trial_crash)
+    summary = run_batch(tmp_path / "data", tmp_path / "out", workers=2, progress=False)
+    rows = {r.trial: r for r in summary.results}
+    assert {t: r.status for t, r in rows.items()} == {"after": "ok", "before": "ok", "crash": "failed"}
+    assert rows["crash"].error == "WorkerCrashed"
+    assert rows["crash"].message.startswith("crash.csv: the worker process died after ")
+    assert "the other trials were not affected" in rows["crash"].message
+    assert not (tmp_path / "out" / "crash").exists()
+
+
+def test_a_c3d_that_crashes_ezc3d_fails_in_the_layout_check(data_dir, tmp_path):
     data = tmp_path / "data"
     data.mkdir()
-    # ezc3d 1.7 segfaults on this file; gaitlab's layout check (skipped here) stops it first
+    # ezc3d 1.7 segfaults on this file (tests/test_readers.py); gaitlab's layout check stops it first
     flipped_copy(data_dir / "kineticstoolkit/Eb015pr.c3d", data / "crash.c3d", 512, 32, seed=28)
     (data / "walk.c3d").symlink_to(data_dir / "kineticstoolkit" / "walk.c3d")
-    unchecked = {"check_layout": False}
-    probe = subprocess.run(
-        [sys.executable, "-c", f"from gaitlab.io import read_c3d\ntry: read_c3d({str(data / 'crash.c3d')!r}, **{unchecked!r})\nexcept Exception: pass"],
-        capture_output=True,
-    )  # fmt: skip
-    crashes = probe.returncode < 0  # a fixed ezc3d may not crash
-    summary = run_batch(
-        data, tmp_path / "out", workers=2, mass_kg=70.0, reader_kwargs=unchecked, progress=False
-    )
+    summary = run_batch(data, tmp_path / "out", workers=2, mass_kg=70.0, progress=False)
     rows = {r.trial: r for r in summary.results}
     assert rows["walk"].status == "ok"
-    assert rows["crash"].status == "failed"
-    if crashes:
-        assert rows["crash"].error == "WorkerCrashed"
-        assert "crash.c3d: the worker process died after" in rows["crash"].message
-    checked = run_batch(data, tmp_path / "checked", workers=2, mass_kg=70.0, progress=False)
-    row = next(r for r in checked.results if r.trial == "crash")
-    assert (row.status, row.error) == ("failed", "FormatError")
-    assert "crash.c3d: parameter record at byte 3350" in row.message
+    assert (rows["crash"].status, rows["crash"].error) == ("failed", "FormatError")
+    assert "crash.c3d: parameter record at byte 3350" in rows["crash"].message
 
 
 def test_a_trial_over_its_time_limit_is_stopped(tmp_path):
@@ -310,7 +324,7 @@ def test_scheduler_without_dask_says_what_to_install(tmp_path, monkeypatch):
 
 def test_progress_bar_and_summary_table(tmp_path, capsys):
     stream = io.StringIO()
-    bar = _Progress(20, True, stream)
+    bar = Progress(20, True, stream)
     for k in range(20):
         bar.update("ok" if k % 5 else "skipped")
     bar.close()

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from gaitlab.errors import ShapeError
+from gaitlab.io.read import read_recording
+from gaitlab.io.recording import Event, ForcePlate, Recording
 from gaitlab.kinematics import (
     MARKER_SETS,
     EventError,
@@ -19,7 +20,7 @@ from gaitlab.kinematics import (
     stance_from_events,
     time_normalise,
 )
-from gaitlab.io.recording import Event, ForcePlate, Recording
+from gaitlab.kinematics.axes import align
 
 STRIDE_S = 1.1
 HS = {"right": 0.30, "left": 0.85}  # first heel strikes [s]
@@ -194,18 +195,9 @@ TRIALS = {
 
 
 def _load(data_dir: Path, trial: str, forces: str | None) -> Recording:
-    try:
-        read = importlib.import_module("gaitlab.io.read")
-        axes = importlib.import_module("gaitlab.kinematics.axes")
-    except ImportError as exc:
-        pytest.skip(f"file readers not available yet ({exc}); needs gaitlab.io.read and gaitlab.kinematics.axes")
-    if trial.endswith(".txt") and not hasattr(
-        importlib.import_module("gaitlab.io.video"), "read_winter_table"
-    ):
-        pytest.skip("gaitlab.io.video.read_winter_table not available yet")
-    rec = read.read_recording(data_dir / trial, forces=data_dir / forces if forces else None)
+    rec = read_recording(data_dir / trial, forces=data_dir / forces if forces else None)
     # Winter's table is already sagittal world coordinates (x forward, z up, y = 0).
-    return rec if trial.endswith(".txt") else axes.align(rec)
+    return rec if trial.endswith(".txt") else align(rec)
 
 
 @pytest.mark.parametrize("name", sorted(TRIALS))
@@ -228,24 +220,42 @@ def test_events_and_cycles_on_real_trials(data_dir: Path, name: str) -> None:
     assert set(stance) <= {"right", "left"}
 
 
+#: Zeni's extrema need the feet moving on both sides of an event: plate events closer than this
+#: to either end of a trial are not checked (the unmatched ones here lie 0.04-0.17 s from an end).
+EDGE_S = 0.2
+
+
 @pytest.mark.parametrize("name", ["gait2354", "bmc_walk1", "bmc_walk2", "ktk_walk", "qualisys", "eb015pr"])
 def test_kinematic_events_agree_with_force_plates(data_dir: Path, name: str) -> None:
     trial, forces, _ = TRIALS[name]
     rec = _load(data_dir, trial, forces)
     plates = force_plate_events(rec)
     zeni = kinematic_events(rec)
-    assert plates
-    for e in plates:
-        near = [k for k in zeni if k.kind == e.kind and k.side == e.side and abs(k.time_s - e.time_s) < 0.3]
-        if near:  # the plate event may lie where the markers cannot show an extremum (trial ends)
-            assert abs(near[0].time_s - e.time_s) < 0.08, f"{name}: {e} vs kinematic {near[0]}"
+    inside = [e for e in plates if rec.time_s[0] + EDGE_S <= e.time_s <= rec.time_s[-1] - EDGE_S]
+    assert len(inside) >= 3, (
+        f"{name}: only {len(inside)} force-plate events away from the trial ends: {plates}"
+    )
+    for e in inside:
+        near = [k for k in zeni if k.kind == e.kind and k.side == e.side]
+        assert near, f"{name}: no kinematic {e.kind} {e.side} at all, force plate has {e}"
+        closest = min(near, key=lambda k: abs(k.time_s - e.time_s))
+        # measured on these six trials: at most 63 ms apart (bmc walk1, a right heel strike)
+        assert abs(closest.time_s - e.time_s) < 0.08, f"{name}: {e} vs kinematic {closest}"
 
 
 def test_file_events_match_force_plates_in_kineticstoolkit_walk(data_dir: Path) -> None:
     rec = _load(data_dir, "kineticstoolkit/walk.c3d", None)
     plates = force_plate_events(rec)
+    # the four plates see five contacts: strikes and offs of both feet
+    assert len(plates) == 5 and {(e.kind, e.side) for e in plates} == {
+        ("heel_strike", "right"),
+        ("heel_strike", "left"),
+        ("toe_off", "right"),
+        ("toe_off", "left"),
+    }
+    assert len(rec.events) == 8 and {e.source for e in rec.events} == {"file"}
     for e in plates:
-        match = [
-            f for f in rec.events if f.kind == e.kind and f.side == e.side and abs(f.time_s - e.time_s) < 0.05
-        ]
-        assert match, f"force-plate {e} has no file event within 50 ms"
+        same = [f for f in rec.events if f.kind == e.kind and f.side == e.side]
+        closest = min(same, key=lambda f: abs(f.time_s - e.time_s))
+        # measured: at most 6.7 ms apart (the second right heel strike)
+        assert abs(closest.time_s - e.time_s) < 0.02, f"force-plate {e} vs file event {closest}"

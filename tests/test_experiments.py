@@ -35,12 +35,49 @@ def test_members_are_labelled_synthetic_with_their_spec(study) -> None:
     assert [m.label for m in study.cohort] == ["normal"] * 3 + ["backpack"] * 3 + ["limping"] * 3
 
 
+#: Leave-one-out 1-NN accuracy measured with per_class=3, seed=3: 9 walks in 3 classes, so
+#: chance is 1/3 and one walk is 1/9. Angles: gap 0.78, Frobenius 0.33 (chance), DTW 0.89;
+#: torques: gap 0.89, Frobenius 0.89, DTW 0.67. Each floor lets one walk change class.
+MEASURED_LOO_1NN = {
+    ("angles", "gap"): 7 / 9,
+    ("angles", "frobenius"): 3 / 9,
+    ("angles", "dtw"): 8 / 9,
+    ("torques", "gap"): 8 / 9,
+    ("torques", "frobenius"): 8 / 9,
+    ("torques", "dtw"): 6 / 9,
+}
+
+
+def _nearest_neighbour_accuracy(distances: np.ndarray, labels: list[str]) -> float:
+    """1-NN accuracy counted here, walk by walk: the label of the nearest other walk."""
+    hits = 0
+    for i, row in enumerate(distances):
+        others = [j for j in range(len(row)) if j != i]
+        nearest = min(others, key=lambda j: (row[j], j))
+        hits += labels[nearest] == labels[i]
+    return hits / len(labels)
+
+
+def test_discrimination_numbers_are_those_of_the_matrices(study) -> None:
+    labels = [m.label for m in study.cohort]
+    assert {(row["signal"], row["method"]) for row in study.numbers} == set(MEASURED_LOO_1NN)
+    for row in study.numbers:
+        key = (row["signal"], row["method"])
+        counted = _nearest_neighbour_accuracy(study.matrices["_".join(key)], labels)
+        assert row["loo_1nn"] == pytest.approx(counted, abs=1e-12), key
+        assert row["loo_1nn"] >= MEASURED_LOO_1NN[key] - 1 / 9 - 1e-9, (
+            f"{key}: 1-NN accuracy {row['loo_1nn']:.2f}"
+        )
+    best = {s: max(r["loo_1nn"] for r in study.numbers if r["signal"] == s) for s in ("angles", "torques")}
+    assert min(best.values()) >= 7 / 9, f"best accuracy per signal {best}, chance is 1/3"
+
+
 def test_report_says_what_is_synthesized(study) -> None:
     text = study.files["report"].read_text()
     assert "all synthesized" in text and "not itself a measured trial" in text
     assert text.count("| angles |") == 3 and text.count("| torques |") == 3
-    for row in study.numbers:
-        assert 0.0 <= row["loo_1nn"] <= 1.0
+    for row in study.numbers:  # the table shows the numbers computed
+        assert f"| {row['signal']} | {row['method']} | {row['loo_1nn']:.2f} |" in text
 
 
 def test_reproduce_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

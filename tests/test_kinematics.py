@@ -7,13 +7,14 @@ the hip, knee and ankle angles must follow OpenSim's inverse kinematics.
 
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from gaitlab.errors import MarkerNotFound, ShapeError, TrajectoryError
+from gaitlab.io.read import read_recording
+from gaitlab.io.recording import Recording
 from gaitlab.joints import JOINTS, joint_index
 from gaitlab.kinematics import (
     MARKER_SETS,
@@ -25,7 +26,7 @@ from gaitlab.kinematics import (
     rigid_fit,
     sagittal_kinematics,
 )
-from gaitlab.io.recording import Recording
+from gaitlab.kinematics.axes import align
 from gaitlab.trajectory import Trajectory
 
 # -- a stick figure from known angles ---------------------------------------------------------
@@ -312,15 +313,6 @@ def test_joint_names_cover_public_order() -> None:
 # -- real data ---------------------------------------------------------------------------------
 
 
-def _readers():
-    try:
-        read = importlib.import_module("gaitlab.io.read")
-        axes = importlib.import_module("gaitlab.kinematics.axes")
-    except ImportError as exc:
-        pytest.skip(f"file readers not available yet ({exc}); needs gaitlab.io.read and gaitlab.kinematics.axes")
-    return read.read_recording, axes.align
-
-
 def _ik_table(path: Path) -> dict[str, np.ndarray]:
     lines = path.read_text().splitlines()
     start = next(i for i, line in enumerate(lines) if line.strip() == "endheader") + 1
@@ -329,13 +321,33 @@ def _ik_table(path: Path) -> dict[str, np.ndarray]:
     return {n: data[:, j] for j, n in enumerate(names)}
 
 
-def _compare(ours_deg: np.ndarray, ref_deg: np.ndarray) -> tuple[float, float]:
+def _compare(ours_deg: np.ndarray, ref_deg: np.ndarray) -> tuple[float, float, float]:
+    """RMS of the difference once its mean is removed, that mean (ours − theirs) [°], and r."""
     diff = ours_deg - ref_deg
-    return float(np.sqrt(np.mean((diff - diff.mean()) ** 2))), float(np.corrcoef(ours_deg, ref_deg)[0, 1])
+    offset = float(diff.mean())
+    return float(np.sqrt(np.mean((diff - offset) ** 2))), offset, float(np.corrcoef(ours_deg, ref_deg)[0, 1])
+
+
+#: Measured mean of gaitlab − OpenSim IK on subject01_walk1 [°] (docs/kinematics.md): the hip
+#: is referenced to the trunk line, not the pelvis, and the knee centres differ. A change of
+#: more than OFFSET_TOLERANCE_DEG in any of them is a change of the angle definitions.
+IK_OFFSETS_DEG = {"hip_r": 1.5, "knee_r": -6.2, "ankle_r": -1.7, "hip_l": 1.8, "knee_l": -4.5, "ankle_l": 0.2}
+#: Measured mean of gaitlab − the lab's Plug-in-Gait angles of kineticstoolkit walk.c3d [°]:
+#: Plug-in Gait's hip is relative to its pelvis (tilted about 11° here), gaitlab's to a trunk
+#: line that, with no static trial, is the pelvis with its median pitch counted as upright;
+#: the knee and ankle zeros follow each model's segment axes.
+CGM_OFFSETS_DEG = {
+    "hip_r": -7.6,
+    "knee_r": 2.9,
+    "ankle_r": -0.7,
+    "hip_l": -7.5,
+    "knee_l": 3.1,
+    "ankle_l": 2.6,
+}
+OFFSET_TOLERANCE_DEG = 0.5
 
 
 def test_gait2354_matches_opensim_ik(data_dir: Path) -> None:
-    read_recording, align = _readers()
     folder = data_dir / "opensim-gait2354"
     walk = align(read_recording(folder / "subject01_walk1.trc", forces=folder / "subject01_walk1_grf.mot"))
     static = align(read_recording(folder / "subject01_static.trc"))
@@ -345,22 +357,22 @@ def test_gait2354_matches_opensim_ik(data_dir: Path) -> None:
     ik = _ik_table(folder / "subject01_walk1_ik.mot")
     frames = np.array([int(np.argmin(np.abs(kin.time_s - x))) for x in ik["time"]])
     assert np.allclose(kin.time_s[frames], ik["time"], atol=1e-6)
-    figures = {}
     for s in "rl":
         for joint, ref in (
             ("hip", ik[f"hip_flexion_{s}"]),
             ("knee", -ik[f"knee_angle_{s}"]),
             ("ankle", ik[f"ankle_angle_{s}"]),
         ):
-            rms, r = _compare(np.degrees(kin.angle(f"{joint}_{s}"))[frames], ref)
-            figures[f"{joint}_{s}"] = (rms, r)
-            assert rms < 3.0, f"{joint}_{s}: {rms:.2f} deg RMS against OpenSim IK"
-            assert r > 0.9, f"{joint}_{s}: correlation {r:.3f} against OpenSim IK"
-    print({k: (round(a, 2), round(b, 4)) for k, (a, b) in figures.items()})
+            name = f"{joint}_{s}"
+            rms, offset, r = _compare(np.degrees(kin.angle(name))[frames], ref)
+            assert rms < 3.0, f"{name}: {rms:.2f} deg RMS against OpenSim IK"
+            assert r > 0.9, f"{name}: correlation {r:.3f} against OpenSim IK"
+            assert abs(offset - IK_OFFSETS_DEG[name]) < OFFSET_TOLERANCE_DEG, (
+                f"{name}: mean offset {offset:.2f} deg against OpenSim IK, measured {IK_OFFSETS_DEG[name]}"
+            )
 
 
 def test_gait2354_without_static_names_the_knee_markers(data_dir: Path) -> None:
-    read_recording, align = _readers()
     walk = align(read_recording(data_dir / "opensim-gait2354" / "subject01_walk1.trc"))
     with pytest.raises(MarkerNotFound) as err:
         sagittal_kinematics(walk)
@@ -370,22 +382,23 @@ def test_gait2354_without_static_names_the_knee_markers(data_dir: Path) -> None:
 
 
 def test_conventional_gait_model_matches_lab_angles(data_dir: Path) -> None:
-    read_recording, align = _readers()
     rec = align(read_recording(data_dir / "kineticstoolkit" / "walk.c3d"))
     kin = sagittal_kinematics(rec)
     assert kin.metadata["marker_set"] == "cgm-helen-hayes"
-    lab = rec.metadata.get("model_outputs")
-    if not lab or "RKneeAngles" not in lab:
-        pytest.skip("the C3D reader does not expose the lab's model outputs (metadata['model_outputs'])")
+    lab = rec.metadata["model_outputs"]
     for s, S in (("r", "R"), ("l", "L")):
-        for joint, name, limit in (
+        for joint, label, limit in (
             ("hip", "HipAngles", 1.5),
             ("knee", "KneeAngles", 1.5),
             ("ankle", "AnkleAngles", 3.0),
         ):
-            ref = np.asarray(lab[f"{S}{name}"])[:, 0]
-            rms, r = _compare(np.degrees(kin.angle(f"{joint}_{s}")), ref)
-            assert rms < limit and r > 0.99, f"{joint}_{s}: {rms:.2f} deg RMS, r = {r:.4f}"
+            name = f"{joint}_{s}"
+            ref = np.asarray(lab[f"{S}{label}"])[:, 0]
+            rms, offset, r = _compare(np.degrees(kin.angle(name)), ref)
+            assert rms < limit and r > 0.99, f"{name}: {rms:.2f} deg RMS, r = {r:.4f}"
+            assert abs(offset - CGM_OFFSETS_DEG[name]) < OFFSET_TOLERANCE_DEG, (
+                f"{name}: mean offset {offset:.2f} deg against the lab, measured {CGM_OFFSETS_DEG[name]}"
+            )
 
 
 @pytest.mark.parametrize(
@@ -399,7 +412,6 @@ def test_conventional_gait_model_matches_lab_angles(data_dir: Path) -> None:
 def test_real_trials_give_plausible_angles(
     data_dir: Path, trial: str, forces: str | None, marker_set: str
 ) -> None:
-    read_recording, align = _readers()
     rec = align(read_recording(data_dir / trial, forces=data_dir / forces if forces else None))
     kin = sagittal_kinematics(rec)
     assert kin.metadata["marker_set"] == marker_set
