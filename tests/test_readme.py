@@ -1,4 +1,4 @@
-"""The README's promises: its Python example runs, and its test command is what CI runs."""
+"""The README's promises: its Python example runs, and its test command (mypy, then pytest) is what CI runs."""
 
 from __future__ import annotations
 
@@ -21,3 +21,5 @@ def test_ci_runs_the_readme_test_command() -> None:
     test_command = next(c for c in commands if "pytest" in c)
     ci = (ROOT / ".ci" / "run").read_text().splitlines()
     assert test_command.strip() in [line.strip() for line in ci]
+    # the type check runs beside the tests, not inside them
+    assert "python -m mypy gaitlab" in test_command
