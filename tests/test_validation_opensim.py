@@ -103,19 +103,24 @@ def test_force_plate_residuals_are_small(trial: Trial) -> None:
     assert np.sqrt(np.mean(result.root_moment_nm[ss] ** 2)) < 0.2 * MASS_KG
 
 
-def test_angles_within_three_degrees_of_opensim_ik(trial: Trial, data_dir: Path) -> None:
+def test_angles_follow_opensim_ik_within_three_degrees_and_a_bounded_offset(trial: Trial, data_dir: Path) -> None:
+    """The shape (RMS about the mean offset) within 3 degrees of OpenSim's IK, and the mean offset
+    itself bounded: OpenSim's knee angle comes from its model's knee, gaitlab's from marker
+    joint centres, which puts the knee 6.2 (right) and 4.5 (left) degrees more extended on
+    average (measured); the hip and ankle offsets measured at most 1.9 degrees."""
     ik = read_opensim_table(data_dir / "opensim-gait2354" / "subject01_walk1_ik.mot")
-    signs = {
-        "hip_r": ("hip_flexion_r", 1),
-        "knee_r": ("knee_angle_r", -1),
-        "ankle_r": ("ankle_angle_r", 1),
-        "hip_l": ("hip_flexion_l", 1),
-        "knee_l": ("knee_angle_l", -1),
-        "ankle_l": ("ankle_angle_l", 1),
+    signs = {  # column, sign, largest mean offset [deg] allowed
+        "hip_r": ("hip_flexion_r", 1, 2.5),
+        "knee_r": ("knee_angle_r", -1, 7.0),
+        "ankle_r": ("ankle_angle_r", 1, 2.5),
+        "hip_l": ("hip_flexion_l", 1, 2.5),
+        "knee_l": ("knee_angle_l", -1, 7.0),
+        "ankle_l": ("ankle_angle_l", 1, 2.5),
     }
     kin = trial.kinematics
-    for joint, (column, sign) in signs.items():
+    for joint, (column, sign, max_offset_deg) in signs.items():
         theirs = sign * np.radians(ik.column(column)) if ik.in_degrees else sign * ik.column(column)
         ours = np.interp(ik.time_s, kin.time_s, kin.angle(joint))
         diff = np.degrees(ours - theirs)
+        assert abs(diff.mean()) < max_offset_deg, f"{joint}: mean offset {diff.mean():.2f} deg"
         assert np.sqrt(np.mean((diff - diff.mean()) ** 2)) < 3.0, joint
