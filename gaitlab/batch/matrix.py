@@ -40,6 +40,7 @@ import numpy as np
 from gaitlab.distances import as_sequence, cdist_dtw, cdist_subspace, fit_bases
 from gaitlab.errors import MatrixError
 from gaitlab.files import atomic_open, write_atomic
+from gaitlab.kinematics.cycles import CYCLE_POINTS, normalised_cycles
 from gaitlab.study.settings import ALL_METHODS, ARMA_ORDER, DTW_OPTIONS, SIGNALS
 
 __all__ = [
@@ -57,8 +58,6 @@ __all__ = [
 
 #: Distances a matrix can hold: DTW, or a subspace-angle metric between fitted ARMA models.
 METHODS = ALL_METHODS
-#: Samples per gait cycle in :func:`cycle_sequences` (0, 1, ..., 100 % of the cycle).
-CYCLE_POINTS = 101
 #: DTW options of the cycle matrices: the study's (:data:`gaitlab.study.settings.DTW_OPTIONS`).
 CYCLE_DTW: dict[str, Any] = DTW_OPTIONS
 _DTW_OPTIONS = ("band", "radius", "max_slope", "local")
@@ -196,11 +195,10 @@ def cycle_sequences(
     """Every gait cycle of finished batch trials: members (trial, side, frames) and (points, 11) values.
 
     Each cycle is resampled to ``points`` samples from heel strike to heel strike
-    (:func:`~gaitlab.kinematics.time_normalise`), so trials recorded at different rates
-    compare. Angles are in radians, torques per body mass [N·m/kg].
+    (:func:`~gaitlab.kinematics.cycles.normalised_cycles`), so trials recorded at different
+    rates compare. Angles are in radians, torques per body mass [N·m/kg].
     """
     from gaitlab.io.tables import read_table_csv
-    from gaitlab.kinematics import time_normalise
 
     out = Path(out_dir)
     members, seqs = [], []
@@ -209,14 +207,17 @@ def cycle_sequences(
         _, _, values = read_table_csv(out / trial / f"{signal}.csv")
         if signal == "torques":
             values = values / record["body"]["mass_kg"]
-        for side in ("right", "left"):
-            for c in record["cycles"][side]:
-                a, b = c["start_frame"], c["end_frame"]
-                name = f"{signal} of {trial}, {side} cycle frames {a}-{b}"
-                seqs.append(as_sequence(time_normalise(values[a : b + 1], points), name))
-                members.append(
-                    {"trial": trial, "side": side, "start_frame": a, "end_frame": b, "frames": b - a + 1}
-                )
+        cut = [
+            (side, c["start_frame"], c["end_frame"])
+            for side in ("right", "left")
+            for c in record["cycles"][side]
+        ]
+        cycles = normalised_cycles(values, [(a, b) for _, a, b in cut], points)
+        for (side, a, b), cycle in zip(cut, cycles):
+            seqs.append(as_sequence(cycle, f"{signal} of {trial}, {side} cycle frames {a}-{b}"))
+            members.append(
+                {"trial": trial, "side": side, "start_frame": a, "end_frame": b, "frames": b - a + 1}
+            )
     return members, seqs
 
 

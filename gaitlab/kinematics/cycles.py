@@ -1,7 +1,11 @@
-"""Gait cycles: cut a trial at heel strikes and resample each cycle (events → **cycles** → features).
+"""Gait cycles: cut a trial into cycles and resample each one (events → **cycles** → features).
 
-A cycle of one foot runs from its heel strike to its next heel strike. Frames are the samples
-nearest the event times; a cycle includes both ends, so consecutive cycles share a frame.
+The one place where cycles are cut and time-normalised. A cycle runs between two contacts of
+the same foot and includes both ends, so consecutive cycles share a frame. The contacts come
+from detected heel strikes (:func:`cut_cycles`, frames nearest the event times) or, for a
+sequence that knows its stance leg, from its stance switches (:func:`gait_cycles`).
+:func:`normalised_cycles` resamples the cycles between given frames, :func:`time_normalise`
+one cycle.
 
 >>> import numpy as np
 >>> from gaitlab.io.recording import Event
@@ -16,15 +20,20 @@ nearest the event times; a cycle includes both ends, so consecutive cycles share
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
-from gaitlab.errors import ShapeError
+from gaitlab.errors import ShapeError, TrajectoryError
 from gaitlab.io.recording import Event
-from gaitlab.joints import STANCES
+from gaitlab.joints import N_JOINTS, STANCES, joint_index
 from gaitlab.kinematics.events import EventError
 
-__all__ = ["cut_cycles", "time_normalise"]
+__all__ = ["CYCLE_POINTS", "cut_cycles", "gait_cycles", "normalised_cycles", "time_normalise"]
+
+#: Samples of a time-normalised cycle: 0, 1, ..., 100 % of the cycle.
+CYCLE_POINTS = 101
+_GROUND = joint_index("ground")
 
 
 def cut_cycles(time_s: np.ndarray, events: Sequence[Event], side: str) -> list[tuple[int, int]]:
@@ -53,12 +62,15 @@ def cut_cycles(time_s: np.ndarray, events: Sequence[Event], side: str) -> list[t
     return [(a, b) for a, b in zip(frames[:-1], frames[1:]) if b > a]
 
 
-def time_normalise(values: np.ndarray, n: int = 101) -> np.ndarray:
+def time_normalise(values: np.ndarray, n: int = CYCLE_POINTS, time_s: np.ndarray | None = None) -> np.ndarray:
     """Resample one cycle to ``n`` points evenly spread from its first to its last frame.
 
     Args:
-        values: (T,) or (T, d) samples of one cycle, uniformly sampled; T >= 2.
+        values: (T,) or (T, d) samples of one cycle; T >= 2.
         n: number of output points (101 gives 0, 1, ..., 100 % of the cycle).
+        time_s: (T,) sample times [s]; the points are then spread evenly in time, so an uneven
+            sampling (a synthesized walk's step boundaries) is followed. Without it the
+            samples are taken to be uniform.
 
     Returns:
         (n, d) linearly interpolated values ((n, 1) for a 1-D input).
@@ -70,6 +82,98 @@ def time_normalise(values: np.ndarray, n: int = 101) -> np.ndarray:
         raise ShapeError("cycle values", "(T, d) with T >= 2", np.shape(values))
     if n < 2:
         raise ShapeError("normalised cycle", "n >= 2 points", (n,))
-    src = np.linspace(0.0, 1.0, v.shape[0])
-    dst = np.linspace(0.0, 1.0, n)
+    if time_s is None:
+        src = np.linspace(0.0, 1.0, v.shape[0])
+        dst = np.linspace(0.0, 1.0, n)
+    else:
+        src = np.asarray(time_s, dtype=float)
+        if src.shape != (v.shape[0],):
+            raise ShapeError("cycle time", f"(T,) with T = {v.shape[0]}", src.shape)
+        dst = np.linspace(src[0], src[-1], n)
     return np.stack([np.interp(dst, src, v[:, j]) for j in range(v.shape[1])], axis=1)
+
+
+def normalised_cycles(
+    values: np.ndarray,
+    frames: Sequence[tuple[int, int]],
+    n: int = CYCLE_POINTS,
+    time_s: np.ndarray | None = None,
+) -> np.ndarray:
+    """(len(frames), n, d): the cycle between each ``(start_frame, end_frame)``, both ends
+    included, resampled by :func:`time_normalise` (in time when ``time_s`` (T,) is given).
+
+    >>> normalised_cycles(np.arange(10.0), [(0, 4), (4, 8)], n=3)[:, :, 0].tolist()
+    [[0.0, 2.0, 4.0], [4.0, 6.0, 8.0]]
+    """
+    v = np.asarray(values, dtype=float)
+    v = v[:, None] if v.ndim == 1 else v
+    out = np.empty((len(frames), n, v.shape[1]))
+    for i, (a, b) in enumerate(frames):
+        out[i] = time_normalise(v[a : b + 1], n, None if time_s is None else time_s[a : b + 1])
+    return out
+
+
+def gait_cycles(
+    sequence: Any, attribute: str = "angles_rad", what: str = "sequence", n: int = CYCLE_POINTS
+) -> np.ndarray:
+    """(cycles, n, 11) every complete gait cycle of ``sequence``, resampled evenly in time.
+
+    Cycles run between right-foot contacts, the frames where the stance switches from left to
+    right. A synthesized walk (``metadata['synthetic']``) starts and ends at stance switches,
+    so its first frame counts as a contact when it is in right stance, and its last frame
+    when it is in left stance. The ``ground`` column is the stance foot's: from the right
+    foot's at 0 % to the left foot's at 100 %.
+
+    Args:
+        sequence: a Trajectory, Synthesis, cohort member or inverse-dynamics result
+            (``time_s``, ``stance`` and ``attribute``).
+        attribute: ``angles_rad`` [rad] or ``torques_nm`` [N·m].
+        what: what the sequence is, for the messages.
+        n: samples per cycle (101: 0, 1, ..., 100 %).
+
+    Raises:
+        TrajectoryError: no ``attribute``, or fewer than two right-foot contacts.
+
+    >>> import gaitlab
+    >>> t = np.arange(201) / 100.0
+    >>> stance = np.where(t % 1.0 < 0.5, "right", "left")
+    >>> stance[-1] = "left"
+    >>> walk = gaitlab.Trajectory(t, stance, np.zeros((201, 11)), {"synthetic": True})
+    >>> gait_cycles(walk).shape
+    (2, 101, 11)
+    """
+    for name in ("time_s", "stance", attribute):
+        if not hasattr(sequence, name):
+            raise TrajectoryError(f"{what} ({type(sequence).__name__}) has no {name}")
+    time = np.asarray(sequence.time_s, dtype=float)
+    stance = np.asarray(sequence.stance).astype(str)
+    values = np.asarray(getattr(sequence, attribute), dtype=float)
+    if time.ndim != 1:
+        raise ShapeError(f"{what} time", "(T,)", time.shape)
+    for name, arr, shape in (("stance", stance, (time.size,)), (attribute, values, (time.size, N_JOINTS))):
+        if arr.shape != shape:
+            raise ShapeError(f"{what} {name}", f"{shape} (T = {time.size} frames)", arr.shape)
+    contacts: list[int] = [
+        int(k) for k in np.flatnonzero((stance[1:] == "right") & (stance[:-1] == "left")) + 1
+    ]
+    if bool(getattr(sequence, "metadata", {}).get("synthetic")):
+        if stance[0] == "right":
+            contacts.insert(0, 0)
+        if stance[-1] == "left":
+            contacts.append(time.size - 1)
+    if len(contacts) < 2:
+        raise TrajectoryError(
+            f"{what} has {len(contacts)} right-foot contact(s) (left → right stance switches) "
+            f"in frames 0-{time.size - 1}; a gait cycle needs two"
+        )
+    frames = list(zip(contacts[:-1], contacts[1:]))
+    out = normalised_cycles(values, frames, n, time)
+    for i, (a, b) in enumerate(frames):
+        if stance[b] == "right":
+            # ``ground`` belongs to the foot in stance: up to 100 % that is the left foot, so the
+            # right foot's value at the closing contact stays out (it is the next cycle's 0 %)
+            # and the left foot's last value holds to the end
+            ground = values[a : b + 1, _GROUND].copy()
+            ground[-1] = ground[-2]
+            out[i, :, _GROUND] = time_normalise(ground, n, time[a : b + 1])[:, 0]
+    return out
