@@ -1,49 +1,78 @@
-"""Figures that compare gaits (sits on top of the data flow; nothing below imports it).
+"""Matplotlib figures (sits on top of the data flow; nothing below imports it).
 
+* :func:`plot_series`, :func:`plot_comparison`: one or two (T, 11) series over time, the stance
+  phases shaded (right blue, left orange);
 * :func:`gait_cycle_angles`: the 11 public angles over a time-normalised gait cycle (0–100 %),
-  several sequences overlaid (the study's Fig. 4);
-* :func:`torques_with_stance`: torques over time with the stance phases shaded;
+  several sets of cycles overlaid (the study's Fig. 4);
+* :func:`torques_with_stance`: a result's torques over time with the stance phases shaded;
 * :func:`overlay`: a measured and a synthesized sequence, angles or torques, on one set of axes;
-* :func:`similarity_matrix`: a distance or similarity matrix with its classes marked.
+* :func:`similarity_matrix`, :func:`validation_matrix`: a distance matrix with its classes marked.
 
-A gait cycle runs from one right-foot contact (left → right stance switch) to the next.
-Figures are drawn on their own Agg canvas (no pyplot, no global backend) and written
-atomically: a temporary file beside the target, then a rename. Told which sequences are
-measured and which synthesized (``sources``), a figure says so in its title.
+Every joint figure is one panel per public joint drawn by :func:`_joint_panels`. A figure is a
+``matplotlib.figure.Figure`` on its own Agg canvas: pyplot and the global backend are never
+touched, so making a figure changes nothing in the caller's matplotlib session. Files are
+written atomically (:func:`save_figure`). Told which sequences are measured and which
+synthesized (``sources``), a figure says so in its title.
+
+Gait cycles are cut and time-normalised in one place, :mod:`gaitlab.kinematics.cycles`; this
+root module may not import a stage, so the figures over the cycle take cycles already cut.
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gaitlab.errors import ShapeError, TrajectoryError
+from gaitlab.errors import FigureError, ShapeError
 from gaitlab.joints import JOINTS, N_JOINTS
-from gaitlab.plots import FigureError, plot_series, save_figure
 
 __all__ = [
-    "CYCLE_POINTS",
     "SOURCES",
     "FigureError",
     "gait_cycle_angles",
-    "gait_cycles",
     "overlay",
+    "plot_comparison",
+    "plot_series",
+    "save_figure",
     "similarity_matrix",
     "torques_with_stance",
+    "validation_matrix",
 ]
 
-#: Samples of a time-normalised cycle: 0, 1, ..., 100 % of the cycle.
-CYCLE_POINTS = 101
 #: What a sequence can be told to be.
 SOURCES = ("measured", "synthesized")
 _SIGNALS: dict[str, tuple[str, Callable[[np.ndarray], np.ndarray], str]] = {
     "angles": ("angles_rad", np.degrees, "deg"),
     "torques": ("torques_nm", lambda x: x, "N·m"),
 }
+_STANCE_COLOUR = {"right": "#d8e6f5", "left": "#f7e3d0"}
+
+
+def save_figure(fig: Any, path: str | os.PathLike[str]) -> Path:
+    """Write a matplotlib figure atomically (temporary file in the same folder, then rename)."""
+    path = Path(path)
+    fmt = path.suffix[1:].lower()
+    supported = fig.canvas.get_supported_filetypes()
+    if fmt not in supported:
+        raise FigureError(
+            f"{path}: cannot write a figure as {fmt or 'a file without suffix'!r}; use one of {', '.join(sorted(supported))}"
+        )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            fig.savefig(f, format=fmt, dpi=100)
+        os.chmod(tmp, 0o644)  # mkstemp makes it private
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
 
 
 def _values(sequence: Any, attribute: str, what: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -63,71 +92,21 @@ def _values(sequence: Any, attribute: str, what: str) -> tuple[np.ndarray, np.nd
     return time, stance, values
 
 
-def gait_cycles(sequence: Any, attribute: str = "angles_rad", what: str = "sequence") -> np.ndarray:
-    """(n, 101, 11) every complete gait cycle of ``sequence``, time-normalised.
-
-    Cycles run between right-foot contacts, the frames where the stance switches from left to
-    right. A synthesized walk (``metadata['synthetic']``) starts and ends at stance switches,
-    so its first frame counts as a contact when it is in right stance, and its last frame
-    when it is in left stance. The ``ground`` column is the stance foot's: from the right
-    foot's at 0 % to the left foot's at 100 %.
-
-    Args:
-        sequence: a Trajectory, Synthesis or inverse-dynamics result.
-        attribute: ``angles_rad`` or ``torques_nm``.
-
-    Raises:
-        TrajectoryError: fewer than two right-foot contacts.
-
-    >>> import gaitlab
-    >>> t = np.arange(201) / 100.0
-    >>> stance = np.where(t % 1.0 < 0.5, "right", "left")
-    >>> stance[-1] = "left"
-    >>> walk = gaitlab.Trajectory(t, stance, np.zeros((201, 11)), {"synthetic": True})
-    >>> gait_cycles(walk).shape
-    (2, 101, 11)
-    """
-    time, stance, values = _values(sequence, attribute, what)
-    contacts: list[int | np.integer] = list(
-        np.flatnonzero((stance[1:] == "right") & (stance[:-1] == "left")) + 1
-    )
-    if bool(getattr(sequence, "metadata", {}).get("synthetic")):
-        if stance[0] == "right":
-            contacts.insert(0, 0)
-        if stance[-1] == "left":
-            contacts.append(time.size - 1)
-    if len(contacts) < 2:
-        raise TrajectoryError(
-            f"{what} has {len(contacts)} right-foot contact(s) (left → right stance switches) "
-            f"in frames 0-{time.size - 1}; a gait cycle needs two"
+def _cycle_array(item: Any, what: str) -> np.ndarray:
+    """(n, m, 11) from gait cycles given as (m, 11) or (n, m, 11), sampled evenly over 0–100 %."""
+    if hasattr(item, "time_s"):
+        raise FigureError(
+            f"{what} ({type(item).__name__}) is a sequence, not its gait cycles: "
+            "cut them with gaitlab.kinematics.cycles.gait_cycles"
         )
-    out = np.empty((len(contacts) - 1, CYCLE_POINTS, N_JOINTS))
-    for i, (a, b) in enumerate(zip(contacts[:-1], contacts[1:])):
-        grid = np.linspace(time[a], time[b], CYCLE_POINTS)
-        out[i] = np.column_stack(
-            [np.interp(grid, time[a : b + 1], values[a : b + 1, j]) for j in range(N_JOINTS)]
-        )
-        # ``ground`` belongs to the foot in stance: up to 100 % that is the left foot, so the
-        # right foot's value at the closing contact stays out (it is the next cycle's 0 %)
-        last = b if stance[b] == "left" else b - 1
-        out[i, :, 0] = np.interp(grid, time[a : last + 1], values[a : last + 1, 0])
-    return out
-
-
-def _cycles(item: Any, attribute: str, what: str) -> np.ndarray:
-    """(n, 101, 11) from a sequence, or from given cycles (m, 11) / (n, m, 11) resampled to 101."""
-    if not isinstance(item, np.ndarray):
-        return gait_cycles(item, attribute, what)
     arr = np.asarray(item, dtype=float)
     if arr.ndim == 2:
         arr = arr[None]
     if arr.ndim != 3 or arr.shape[1] < 2 or arr.shape[2] != N_JOINTS:
         raise ShapeError(
-            f"{what} gait cycle", f"(m, {N_JOINTS}) or (n, m, {N_JOINTS}) with m >= 2", item.shape
+            f"{what} gait cycle", f"(m, {N_JOINTS}) or (n, m, {N_JOINTS}) with m >= 2", np.shape(item)
         )
-    src = np.linspace(0.0, 100.0, arr.shape[1])
-    grid = np.linspace(0.0, 100.0, CYCLE_POINTS)
-    return np.stack([np.column_stack([np.interp(grid, src, c[:, j]) for j in range(N_JOINTS)]) for c in arr])
+    return arr
 
 
 def _source_note(names: Sequence[str], sources: Sequence[str | None] | None) -> str:
@@ -152,12 +131,23 @@ def _titled(title: str, note: str) -> str:
 
 
 def _figure(rows: int, cols: int, size: tuple[float, float]) -> tuple[Any, np.ndarray]:
+    """A Figure on its own Agg canvas (not pyplot's, so no global state) and its (rows, cols) axes."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=size, layout="constrained")
     FigureCanvasAgg(fig)
     return fig, np.atleast_1d(fig.subplots(rows, cols, sharex=True, squeeze=False))
+
+
+def _stance_spans(time: np.ndarray, stance: np.ndarray) -> list[tuple[float, float, str]]:
+    """(start [s], end [s], side) of each run of frames in the same stance."""
+    spans, start = [], 0
+    for k in range(1, len(stance) + 1):
+        if k == len(stance) or stance[k] != stance[start]:
+            spans.append((float(time[start]), float(time[min(k, len(time) - 1)]), str(stance[start])))
+            start = k
+    return spans
 
 
 def _joint_panels(
@@ -167,18 +157,33 @@ def _joint_panels(
     ylabel: str,
     title: str,
     path: str | os.PathLike[str],
+    stance: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Path:
-    """One panel per public joint; each curve is (x, y (n, 11), spread (n, 11) or None, style)."""
+    """One panel per public joint, the legend in the spare panel: the one joint figure.
+
+    Args:
+        curves: (x, y (n, 11), spread (n, 11) or None, line style) each; a spread is drawn as
+            a band of ± spread around the line.
+        stance: (time [s], stance (T,)) to shade the right and left stance phases behind the lines.
+    """
+    from matplotlib.patches import Patch
+
     fig, axes = _figure(4, 3, (12, 10))
+    spans = [] if stance is None else _stance_spans(np.asarray(stance[0]), np.asarray(stance[1]))
     flat = list(axes.ravel())  # (indexing a numpy flatiter moves it)
     for k, ax in enumerate(flat):
         if k >= N_JOINTS:
             ax.axis("off")
             handles, labels = flat[0].get_legend_handles_labels()
+            if stance is not None:
+                patches = [Patch(color=c, label=f"{s} stance") for s, c in _STANCE_COLOUR.items()]
+                handles, labels = handles + patches, labels + [p.get_label() for p in patches]
             ax.legend(handles, labels, loc="center")
             continue
+        for t0, t1, s in spans:
+            ax.axvspan(t0, t1, color=_STANCE_COLOUR[s], lw=0)
         for x, y, spread, style in curves:
-            (line,) = ax.plot(x, y[:, k], lw=1.4, **style)
+            (line,) = ax.plot(x, y[:, k], **{"lw": 1.4, **style})
             if spread is not None:
                 ax.fill_between(
                     x,
@@ -200,6 +205,57 @@ def _joint_panels(
     return save_figure(fig, path)
 
 
+def plot_series(
+    time_s: np.ndarray,
+    stance: np.ndarray,
+    values: np.ndarray,
+    path: str | os.PathLike[str],
+    *,
+    ylabel: str,
+    title: str,
+    scale: float = 1.0,
+) -> Path:
+    """One panel per public joint over time, stance phases shaded (right blue, left orange).
+
+    Args:
+        values: (T, 11) in public order; multiplied by ``scale`` for display.
+        ylabel: unit label of the panels, e.g. ``"N·m"`` or ``"deg"``.
+    """
+    time = np.asarray(time_s)
+    curves = [(time, np.asarray(values) * scale, None, {"color": "k", "lw": 1.2})]
+    return _joint_panels(
+        curves, xlabel="time [s]", ylabel=ylabel, title=title, path=path, stance=(time, stance)
+    )
+
+
+def plot_comparison(
+    time_s: np.ndarray,
+    stance: np.ndarray,
+    values: np.ndarray,
+    other: np.ndarray,
+    path: str | os.PathLike[str],
+    *,
+    labels: tuple[str, str],
+    title: str,
+    ylabel: str,
+    scale: float = 1.0,
+) -> Path:
+    """Two (T, 11) series on the same panels (first solid black, second dashed red)."""
+    time = np.asarray(time_s)
+    curves = [
+        (time, np.asarray(values) * scale, None, {"color": "k", "lw": 1.2, "label": labels[0]}),
+        (
+            time,
+            np.asarray(other) * scale,
+            None,
+            {"color": "tab:red", "lw": 1.0, "ls": "--", "label": labels[1]},
+        ),
+    ]
+    return _joint_panels(
+        curves, xlabel="time [s]", ylabel=ylabel, title=title, path=path, stance=(time, stance)
+    )
+
+
 def _labels_for(items: Sequence[Any], labels: Sequence[str]) -> list[str]:
     if len(labels) != len(items):
         raise ShapeError("labels", f"({len(items)},), one per sequence", (len(labels),))
@@ -209,32 +265,32 @@ def _labels_for(items: Sequence[Any], labels: Sequence[str]) -> list[str]:
 
 
 def gait_cycle_angles(
-    sequences: Sequence[Any],
+    cycles: Sequence[Any],
     labels: Sequence[str],
     path: str | os.PathLike[str],
     *,
     sources: Sequence[str | None] | None = None,
     title: str = "Joint angles over the gait cycle",
 ) -> Path:
-    """The 11 public angles [deg] over the gait cycle [%], one line per sequence (mean ± SD band).
+    """The 11 public angles [deg] over the gait cycle [%], one line per set of cycles (mean ± SD band).
 
     Args:
-        sequences: Trajectories, Syntheses or inverse-dynamics results (their complete cycles,
-            :func:`gait_cycles`, are averaged), or gait cycles as arrays (m, 11) or (n, m, 11)
-            [rad] sampled evenly from 0 to 100 %.
-        labels: one legend entry per sequence.
+        cycles: per line, the gait cycles of a sequence as an array (n, m, 11), or one cycle
+            (m, 11), of angles [rad] sampled evenly from 0 to 100 % (e.g.
+            ``gaitlab.kinematics.cycles.gait_cycles(walk)``); the n cycles are averaged.
+        labels: one legend entry per set of cycles.
         path: the image file (its suffix picks the format).
         sources: per sequence ``measured``, ``synthesized`` or None; the title then says which
             is which.
     """
-    names = _labels_for(sequences, labels)
+    names = _labels_for(cycles, labels)
     note = _source_note(names, sources)
-    x = np.linspace(0.0, 100.0, CYCLE_POINTS)
     curves = []
-    for name, item in zip(names, sequences):
-        cycles = np.degrees(_cycles(item, "angles_rad", name))
-        spread = cycles.std(axis=0) if len(cycles) > 1 else None
-        curves.append((x, cycles.mean(axis=0), spread, {"label": name}))
+    for name, item in zip(names, cycles):
+        degrees = np.degrees(_cycle_array(item, name))
+        spread = degrees.std(axis=0) if len(degrees) > 1 else None
+        x = np.linspace(0.0, 100.0, degrees.shape[1])
+        curves.append((x, degrees.mean(axis=0), spread, {"label": name}))
     return _joint_panels(curves, xlabel="gait cycle [%]", ylabel="deg", title=_titled(title, note), path=path)
 
 
@@ -269,10 +325,11 @@ def overlay(
     """A measured and a synthesized sequence on the same panels, labelled ``measured`` / ``synthesized``.
 
     Args:
-        measured, synthesized: Trajectories, Syntheses or inverse-dynamics results.
+        measured, synthesized: with ``axis="time"``, Trajectories, Syntheses or inverse-dynamics
+            results; with ``axis="cycle"``, their gait cycles (n, m, 11) [rad or N·m] sampled
+            evenly over the cycle (``gaitlab.kinematics.cycles.gait_cycles(walk, attribute)``).
         signal: ``angles`` [deg] or ``torques`` [N·m].
-        axis: ``time`` (seconds from each sequence's first frame) or ``cycle`` (mean gait
-            cycles, :func:`gait_cycles`).
+        axis: ``time`` (seconds from each sequence's first frame) or ``cycle`` (the mean cycle).
     """
     if signal not in _SIGNALS:
         raise FigureError(f"signal must be one of {tuple(_SIGNALS)}, got {signal!r}")
@@ -283,8 +340,8 @@ def overlay(
     curves = []
     for label, item in (("measured", measured), ("synthesized", synthesized)):
         if axis == "cycle":
-            cycles = convert(gait_cycles(item, attribute, label))
-            x, y = np.linspace(0.0, 100.0, CYCLE_POINTS), cycles.mean(axis=0)
+            cycles = convert(_cycle_array(item, label))
+            x, y = np.linspace(0.0, 100.0, cycles.shape[1]), cycles.mean(axis=0)
         else:
             time, _, values = _values(item, attribute, label)
             x, y = time - time[0], convert(values)
@@ -293,6 +350,15 @@ def overlay(
         title = f"Joint {signal}: measured (solid black) vs synthesized (dashed red)"
     xlabel = "gait cycle [%]" if axis == "cycle" else "time [s]"
     return _joint_panels(curves, xlabel=xlabel, ylabel=unit, title=title, path=path)
+
+
+def _class_blocks(names: list[str]) -> tuple[np.ndarray, list[str], np.ndarray, np.ndarray]:
+    """(row order grouping the classes, the classes in order of first appearance, block edges
+    (classes + 1,), block centres (classes,)); the order is stable within a class."""
+    classes = list(dict.fromkeys(names))
+    order = np.array(sorted(range(len(names)), key=lambda i: classes.index(names[i])))
+    edges = np.r_[0, np.cumsum([names.count(c) for c in classes])]
+    return order, classes, edges, 0.5 * (edges[:-1] + edges[1:]) - 0.5
 
 
 def similarity_matrix(
@@ -321,12 +387,8 @@ def similarity_matrix(
     if n == 0:
         raise FigureError("the similarity matrix is empty")
     note = _source_note(names, sources)
-    classes = list(dict.fromkeys(names))
-    order = np.array(sorted(range(n), key=lambda i: classes.index(names[i])))
+    order, classes, edges, centres = _class_blocks(names)
     matrix = matrix[np.ix_(order, order)]
-    counts = np.array([names.count(c) for c in classes])
-    edges = np.r_[0, np.cumsum(counts)]
-    centres = 0.5 * (edges[:-1] + edges[1:]) - 0.5
     fig, axes = _figure(1, 1, (7.5, 6.5))
     ax = axes.flat[0]
     image = ax.imshow(np.ma.masked_invalid(matrix), cmap=cmap, interpolation="nearest")
@@ -338,4 +400,43 @@ def similarity_matrix(
     ax.tick_params(length=0)
     fig.colorbar(image, ax=ax, label=colorbar_label)
     ax.set_title(_titled(title, note))
+    return save_figure(fig, path)
+
+
+def validation_matrix(
+    D: Any,
+    labels: Sequence[str],
+    columns: Sequence[str],
+    path: str | os.PathLike[str],
+    title: str,
+    *,
+    colorbar_label: str = "distance",
+    cmap: str = "viridis",
+) -> Path:
+    """An (n, k) matrix image: n rows grouped by class with lines between the blocks, k named
+    columns (the study's Fig. 6: the cohort against k further walks).
+
+    Args:
+        D: (n, k) distances from n sequences to k others.
+        labels: (n,) class of each row, grouped as in :func:`similarity_matrix`.
+        columns: (k,) the name of each column.
+    """
+    matrix = np.asarray(D, dtype=float)
+    names, cols = [str(x) for x in labels], [str(c) for c in columns]
+    if matrix.shape != (len(names), len(cols)) or not names:
+        raise ShapeError(
+            "validation matrix",
+            f"(n, k) with n = {len(names)} labels >= 1, k = {len(cols)} columns",
+            matrix.shape,
+        )
+    order, classes, edges, centres = _class_blocks(names)
+    fig, axes = _figure(1, 1, (6, 8))
+    ax = axes.flat[0]
+    image = ax.imshow(matrix[order], aspect="auto", cmap=cmap, interpolation="nearest")
+    fig.colorbar(image, ax=ax, label=colorbar_label)
+    for edge in edges[1:-1] - 0.5:
+        ax.axhline(edge, color="w", lw=1.5)
+    ax.set_yticks(centres, classes)
+    ax.set_xticks(range(len(cols)), cols, rotation=30, ha="right", fontsize=8)
+    ax.set_title(title, fontsize=9)
     return save_figure(fig, path)

@@ -19,7 +19,7 @@ import pytest
 from gaitlab.dynamics import trial as pipeline
 from gaitlab.cli import main
 from gaitlab.kinematics import cut_cycles
-from gaitlab.plots import plot_series
+from gaitlab.figures import plot_series
 
 #: Body mass for files that carry none [kg].
 DEFAULT_MASS_KG = 70.0

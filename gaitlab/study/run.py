@@ -283,9 +283,7 @@ def figures_for(result: StudyResult, out: Path) -> dict[str, Path]:
             else " (all synthesized)"
         )
         if key.startswith("validation_"):
-            files[f"{key}.png"] = validation_figure(
-                d, labels, [m.name for m in result.validation], out / f"{key}.png", title
-            )
+            files[f"{key}.png"] = figures.validation_matrix(d, labels, val_names, out / f"{key}.png", title)
         else:
             files[f"{key}.png"] = figures.similarity_matrix(
                 d, labels, out / f"{key}.png", title, sources=["synthesized"] * len(labels)
@@ -314,42 +312,15 @@ def figures_for(result: StudyResult, out: Path) -> dict[str, Path]:
 
 
 def _ref_sequence(ref: NormalReference) -> np.ndarray:
-    """A reference cycle's angles resampled to 101 points over the cycle."""
+    """A reference cycle's angles (101, 11) [rad], time-normalised over the cycle."""
+    from gaitlab.kinematics.cycles import time_normalise
+
     r = ref.reference
-    grid = np.linspace(r.time_s[0], r.time_s[-1], 101)
-    return np.column_stack(
-        [np.interp(grid, r.time_s, r.angles_rad[:, j]) for j in range(r.angles_rad.shape[1])]
-    )
+    return time_normalise(r.angles_rad, time_s=r.time_s)
 
 
 def _member_sequence(members: list[Member]) -> np.ndarray:
-    from gaitlab import figures
+    """(cycles, 101, 11) the angles [rad] of every gait cycle of the members."""
+    from gaitlab.kinematics.cycles import gait_cycles
 
-    return np.concatenate([figures.gait_cycles(m) for m in members])
-
-
-def validation_figure(d: np.ndarray, labels: list[str], columns: list[str], path: Path, title: str) -> Path:
-    """The 60×5 validation matrix: rows grouped by class with boundaries, one column per walk."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    classes = list(dict.fromkeys(labels))
-    order = sorted(range(len(labels)), key=lambda i: classes.index(labels[i]))
-    fig, ax = plt.subplots(figsize=(6, 8), constrained_layout=True)
-    im = ax.imshow(d[order], aspect="auto", cmap="viridis", interpolation="nearest")
-    fig.colorbar(im, ax=ax, label="distance")
-    bounds = np.cumsum([labels.count(c) for c in classes])[:-1]
-    for b in bounds:
-        ax.axhline(b - 0.5, color="w", lw=1.5)
-    centres = np.cumsum([0, *[labels.count(c) for c in classes]])
-    ax.set_yticks([(centres[k] + centres[k + 1] - 1) / 2 for k in range(len(classes))], classes)
-    ax.set_xticks(range(len(columns)), columns, rotation=30, ha="right", fontsize=8)
-    ax.set_title(title, fontsize=9)
-    from gaitlab.figures import save_figure
-
-    try:
-        return save_figure(fig, path)
-    finally:
-        plt.close(fig)
+    return np.concatenate([gait_cycles(m) for m in members])
