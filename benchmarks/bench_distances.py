@@ -27,8 +27,8 @@ from collections.abc import Callable
 import numpy as np
 import scipy.linalg
 
+from gaitlab.distances import SubspaceBasis, cdist_dtw, cdist_subspace, dtw_backend, gramians
 from gaitlab.distances.arma import LinearDynamicalSystem
-from gaitlab.distances import SubspaceBasis, dtw_backend, gramians, cdist_dtw, cdist_subspace
 from gaitlab.distances.cdist import _n_jobs, _parallel
 from gaitlab.distances.dtw import band_rows, options
 

@@ -41,13 +41,13 @@ from typing import Any
 import numpy as np
 
 import gaitlab
-from gaitlab.dynamics import trial as pipeline
 from gaitlab.cli import main as cli_main
+from gaitlab.dynamics import trial as pipeline
 from gaitlab.dynamics.differentiate import derivatives
-from gaitlab.kinematics.axes import align
-from gaitlab.kinematics.gaps import fill_gaps
 from gaitlab.io.read import read_recording
 from gaitlab.kinematics import cut_cycles, detect_marker_set, sagittal_kinematics
+from gaitlab.kinematics.axes import align
+from gaitlab.kinematics.gaps import fill_gaps
 
 SOURCE = Path("kineticstoolkit") / "walk.c3d"
 MASS_KG = 70.0

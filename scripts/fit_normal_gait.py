@@ -32,9 +32,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from gaitlab.dynamics.trial import load_trial
 from gaitlab.joints import JOINTS
 from gaitlab.kinematics import cut_cycles, time_normalise
-from gaitlab.dynamics.trial import load_trial
 from gaitlab.trajectory import to_trunk_pitch
 
 

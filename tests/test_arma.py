@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitlab.distances.arma import ARMAError, LinearDynamicalSystem, NotFittedError
 from gaitlab.distances import SequenceError
+from gaitlab.distances.arma import ARMAError, LinearDynamicalSystem, NotFittedError
 from gaitlab.errors import GaitlabError, ShapeError
 
 

@@ -13,23 +13,23 @@ import pytest
 import scipy.linalg
 
 from gaitlab import compiled
-from gaitlab.distances.arma import LinearDynamicalSystem
 from gaitlab.distances import (
     DTWError,
     SequenceError,
     SubspaceBasis,
     SubspaceError,
-    dtw_backend,
     as_sequence,
     as_sequence_set,
     band_mask,
     cdist_dtw,
     cdist_subspace,
     dtw,
+    dtw_backend,
     dtw_path,
     subspace_angles,
     subspace_distance,
 )
+from gaitlab.distances.arma import LinearDynamicalSystem
 from gaitlab.distances.subspace import distances_from_sines
 from gaitlab.errors import ShapeError
 

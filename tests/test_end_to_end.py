@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitlab.dynamics import trial as pipeline
 from gaitlab.cli import main
-from gaitlab.kinematics import cut_cycles
+from gaitlab.dynamics import trial as pipeline
 from gaitlab.figures import plot_series
+from gaitlab.kinematics import cut_cycles
 
 #: Body mass for files that carry none [kg].
 DEFAULT_MASS_KG = 70.0
@@ -190,9 +190,9 @@ def _one_sided_walker(n_strides: float = 1.4, rate: float = 100.0):
 
 
 def test_one_sided_left_is_the_right_half_a_stride_later() -> None:
+    from gaitlab.io.recording import Event
     from gaitlab.joints import joint_index
     from gaitlab.kinematics import MARKER_SETS, sagittal_kinematics
-    from gaitlab.io.recording import Event
 
     rec = _one_sided_walker()
     strikes = [Event("heel_strike", "right", x, "file") for x in (0.2, 1.2)]
@@ -215,8 +215,8 @@ def test_one_sided_left_is_the_right_half_a_stride_later() -> None:
 
 
 def test_one_sided_data_need_two_heel_strikes() -> None:
-    from gaitlab.kinematics import MARKER_SETS, EventError, sagittal_kinematics
     from gaitlab.io.recording import Event
+    from gaitlab.kinematics import MARKER_SETS, EventError, sagittal_kinematics
 
     rec = _one_sided_walker()
     with pytest.raises(EventError, match="walker.txt: one-sided data need two right heel strikes .* found 1"):

@@ -14,8 +14,8 @@ import pinocchio as pin
 import pytest
 
 import gaitlab
-from gaitlab.dynamics.measured import inverse_dynamics_grf, inverse_dynamics_study
 from gaitlab.body.model import StanceModel
+from gaitlab.dynamics.measured import inverse_dynamics_grf, inverse_dynamics_study
 from gaitlab.io.recording import ForcePlate
 from gaitlab.trajectory import to_trunk_pitch
 

@@ -7,8 +7,8 @@ import pinocchio as pin
 import pytest
 
 import gaitlab
-from gaitlab.joints import JOINTS
 from gaitlab.body.model import GRAVITY_MPS2, public_to_model_index
+from gaitlab.joints import JOINTS
 from gaitlab.trajectory import from_trunk_pitch, to_trunk_pitch
 from tests.conftest import make_body, random_states
 

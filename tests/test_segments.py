@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import gaitlab
-from gaitlab.errors import AnthropometryError
 from gaitlab.body.segments import TABLES, SegmentRow, combine_rows
+from gaitlab.errors import AnthropometryError
 from tests.conftest import make_body
 
 

@@ -11,8 +11,8 @@ import gaitlab
 from gaitlab.dynamics.forward import SimulationDiverged
 from gaitlab.loads import AntalgicLimp, Backpack, Normal, StiffKnee, ThighLoad
 from gaitlab.synthesis.reference import ReferenceGait
-from gaitlab.synthesis.walk import Synthesis, Tracking, synthesize
 from gaitlab.synthesis.stance_switch import switch_stance, world_link_positions
+from gaitlab.synthesis.walk import Synthesis, Tracking, synthesize
 
 
 def _rms_deg(s: Synthesis, reference: ReferenceGait) -> float:

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitlab.io import read_opensim_table
 from gaitlab.dynamics.trial import Trial, load_trial, subject_body, trial_inverse_dynamics
+from gaitlab.io import read_opensim_table
 
 MASS_KG = 72.6
 JOINTS = ("hip_r", "knee_r", "ankle_r")

@@ -26,8 +26,8 @@ from gaitlab.body.chain import stance_chain
 from gaitlab.errors import ShapeError, TrajectoryError
 from gaitlab.loads import Backpack, ThighLoad
 from gaitlab.synthesis.reference import ReferenceGait
-from gaitlab.synthesis.walk import Synthesis, synthesize
 from gaitlab.synthesis.stance_switch import world_link_positions
+from gaitlab.synthesis.walk import Synthesis, synthesize
 
 pytest.importorskip("meshcat", reason="the viewer needs meshcat (pip install meshcat)")
 umsgpack = pytest.importorskip("umsgpack", reason="meshcat's msgpack codec is missing")

@@ -10,7 +10,7 @@ and the 11 public angles) → :class:`~gaitlab.trajectory.Trajectory`. Gait even
 """
 
 from gaitlab.kinematics.calibration import carry_points, rigid_fit
-from gaitlab.kinematics.cycles import cut_cycles, time_normalise
+from gaitlab.kinematics.cycles import cut_cycles, gait_cycles, normalised_cycles, time_normalise
 from gaitlab.kinematics.events import (
     EventError,
     detect_events,
@@ -48,10 +48,12 @@ __all__ = [
     "detect_marker_set",
     "file_events",
     "force_plate_events",
+    "gait_cycles",
     "half_stride_shift",
     "harrington_hip_centres",
     "joint_centres",
     "kinematic_events",
+    "normalised_cycles",
     "one_sided_kinematics",
     "rigid_fit",
     "sagittal_kinematics",
