@@ -25,7 +25,7 @@ import numpy as np
 
 from gaitlab.errors import FormatError
 from gaitlab.io.recording import Recording
-from gaitlab.io.text import parse_rows, read_text, reader, snap_uniform_time
+from gaitlab.io.text import parse_csv_body, read_text, reader, snap_uniform_time
 from gaitlab.io.units import check_length_units, detect_length_unit, length_factor, normalise_length_unit
 
 __all__ = ["read_positions_csv"]
@@ -89,15 +89,7 @@ def read_positions_csv(
     ]
     if incomplete:
         raise FormatError(path, f"points without all of _x, _y, _z: {'; '.join(incomplete)}")
-    body = rows[1:]
-    if not body:
-        raise FormatError(path, "header only, no data rows")
-    for k, row in enumerate(body):
-        if len(row) != len(header):
-            raise FormatError(
-                path, f"line {numbered[k + 1][0]} has {len(row)} fields, the header has {len(header)}"
-            )
-    data = parse_rows(body, path, numbered[1][0], header)
+    data = parse_csv_body(rows[1:], [n for n, _ in numbered[1:]], header, path)
     time = data[:, 0]
     if not np.all(np.isfinite(time)) or np.any(np.diff(time) <= 0):
         raise FormatError(path, "the time column is not finite and strictly increasing")

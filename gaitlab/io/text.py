@@ -22,7 +22,7 @@ import numpy as np
 
 from gaitlab.errors import FormatError, GaitlabError
 
-__all__ = ["parse_float", "parse_rows", "read_text", "reader", "snap_uniform_time"]
+__all__ = ["parse_csv_body", "parse_float", "parse_rows", "read_text", "reader", "snap_uniform_time"]
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -83,6 +83,29 @@ def parse_rows(rows: list[list[str]], path: object, first_line: int, columns: li
                         f"line {first_line + i}, column {columns[j]!r}: expected a number, got {field!r}",
                     ) from exc
         raise FormatError(path, f"cannot parse the data rows: {exc}") from exc
+
+
+def parse_csv_body(
+    rows: list[list[str]], line_numbers: list[int], header: list[str], path: object
+) -> np.ndarray:
+    """(len(rows), len(header)) floats of a CSV's data rows, each as wide as the header.
+
+    Args:
+        rows: the fields of each data row (the header excluded).
+        line_numbers: the 1-based line number of each row in the file, for messages.
+        header: the column names.
+        path: file for messages.
+
+    Raises:
+        FormatError: no data rows; a row of another width than the header (names its line);
+            a field that is not a number (names its line and column).
+    """
+    if not rows:
+        raise FormatError(path, "header only, no data rows")
+    for number, row in zip(line_numbers, rows):
+        if len(row) != len(header):
+            raise FormatError(path, f"line {number} has {len(row)} fields, the header has {len(header)}")
+    return parse_rows(rows, path, line_numbers[0], header)
 
 
 def snap_uniform_time(time: np.ndarray, rate_hz: float | None = None) -> np.ndarray:

@@ -29,7 +29,7 @@ import numpy as np
 
 from gaitlab.errors import FormatError, UnitsError
 from gaitlab.io.recording import Recording
-from gaitlab.io.text import parse_rows, read_text, reader, snap_uniform_time
+from gaitlab.io.text import parse_csv_body, parse_rows, read_text, reader, snap_uniform_time
 from gaitlab.io.units import PLAUSIBLE_SPAN_M, body_span_m, check_length_units, length_factor
 
 __all__ = ["read_video_csv", "read_winter_table"]
@@ -94,15 +94,7 @@ def read_video_csv(
         names.append(u_col[:-2])
     if len(set(names)) != len(names):
         raise FormatError(path, f"duplicate point names in the header: {', '.join(names)}")
-    body = rows[1:]
-    if not body:
-        raise FormatError(path, "header only, no data rows")
-    for k, row in enumerate(body):
-        if len(row) != len(header):
-            raise FormatError(
-                path, f"line {numbered[k + 1][0]} has {len(row)} fields, the header has {len(header)}"
-            )
-    data = parse_rows(body, path, numbered[1][0], header)
+    data = parse_csv_body(rows[1:], [n for n, _ in numbered[1:]], header, path)
     frames = data[:, 0]
     if not np.all(np.isfinite(frames)) or np.any(frames != np.round(frames)) or np.any(np.diff(frames) <= 0):
         raise FormatError(path, "the frame column must hold strictly increasing whole frame numbers")
