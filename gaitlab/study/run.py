@@ -173,18 +173,7 @@ def _validation_set(ref: NormalReference) -> list[Member]:
             "reference_name": ref.name,
             "body_mass_kg": ref.body.mass_kg,
         }
-        out.append(
-            Member(
-                label,
-                f"validation-{k + 1}-{label}",
-                ref.name,
-                walk.time_s,
-                walk.stance,
-                walk.angles_rad,
-                walk.torques_nm,
-                meta,
-            )
-        )
+        out.append(Member.of_walk(label, f"validation-{k + 1}-{label}", ref.name, walk, meta))
     return out
 
 

@@ -22,7 +22,7 @@ from gaitlab.errors import GaitlabError
 from gaitlab.loads import AntalgicLimp, Backpack, Condition, Normal, StiffKnee, ThighLoad
 from gaitlab.synthesis.reference import ReferenceGait
 from gaitlab.synthesis.tracking import Tracking
-from gaitlab.synthesis.walk import synthesize
+from gaitlab.synthesis.walk import Synthesis, synthesize
 from gaitlab.trajectory import Trajectory
 
 __all__ = [
@@ -100,6 +100,15 @@ class Member:
     def __post_init__(self) -> None:
         object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
 
+    @classmethod
+    def of_walk(
+        cls, label: str, name: str, reference: str, walk: Synthesis, metadata: Mapping[str, Any]
+    ) -> Member:
+        """The member named ``name`` holding the sequences of ``walk``."""
+        return cls(
+            label, name, reference, walk.time_s, walk.stance, walk.angles_rad, walk.torques_nm, metadata
+        )
+
 
 def draw_condition(label: str, rng: np.random.Generator) -> Condition:
     """A condition of class ``label`` with parameters drawn from their documented ranges.
@@ -160,18 +169,7 @@ def synthesize_cohort(
                 "reference_measured": ref.measured,
                 "redraws": attempt,
             }
-            members.append(
-                Member(
-                    label,
-                    f"{label}-{i + 1:02d}",
-                    ref.name,
-                    walk.time_s,
-                    walk.stance,
-                    walk.angles_rad,
-                    walk.torques_nm,
-                    meta,
-                )
-            )
+            members.append(Member.of_walk(label, f"{label}-{i + 1:02d}", ref.name, walk, meta))
             if progress is not None:
                 progress(len(members), total, members[-1].name)
         k += count
