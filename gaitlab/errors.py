@@ -27,6 +27,7 @@ __all__ = [
     "EventError",
     "FigureError",
     "FormatError",
+    "FormatWarning",
     "FunctionalError",
     "GaitlabError",
     "GapError",
@@ -104,6 +105,15 @@ class FormatError(GaitlabError, ValueError):
             if message.startswith(prefix):
                 return cls(path, message[len(prefix) :])
         return cls(path, message)
+
+
+class FormatWarning(GaitlabError, UserWarning):
+    """A file's header disagrees with its data; the reader followed the data and says what it found."""
+
+    def __init__(self, path: object, problem: str) -> None:
+        self.path = str(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}")
 
 
 class ModelError(GaitlabError, RuntimeError):
