@@ -437,27 +437,18 @@ def test_c3d_that_crashes_ezc3d_is_a_clear_error(data_dir, tmp_path, seed: int):
     assert probe.stdout.strip() == f"{path}: {_CRASHERS[seed]}"
 
 
-#: Real C3D files the layout check rejects though ezc3d reads them (issue 12).
-_LAYOUT_REJECTED = {"T29_optitrack_walking.c3d"}
-
-
 def test_c3d_layout_check_accepts_every_real_file(data_dir):
     from gaitlab.io.c3d_layout import check_layout
 
-    files = sorted(p for p in data_dir.rglob("*.c3d") if p.name not in _LAYOUT_REJECTED)
+    files = sorted(data_dir.rglob("*.c3d"))
     assert len(files) >= 3
     for path in files:
         check_layout(path)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=FormatError,
-    reason="bug (issue 12): check_layout compares the data start with the parameter block count "
-    "the header declares (8 blocks), not with where the records end (block 3); OptiTrack's file "
-    "starts its data at block 4 and ezc3d reads it",
-)
 def test_c3d_layout_check_accepts_a_parameter_count_past_the_data(data_dir):
+    # OptiTrack declares 8 parameter blocks, fills 2 and starts its data at block 4: ezc3d
+    # follows the records, and so does the check
     from gaitlab.io.c3d_layout import check_layout
 
     check_layout(data_dir / "corpus" / "T29_optitrack_walking.c3d")

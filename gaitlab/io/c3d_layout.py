@@ -54,17 +54,23 @@ def check_layout(path: Path, raw: bytes | None = None) -> None:
             f"byte {start + 3}: the parameter section declares {n_blocks} blocks "
             f"({start}-{end}), the file has {len(data)} bytes",
         )
+    records_end = _check_records(path, data, start + 4, end, endian)
+    # Some writers (OptiTrack) declare more parameter blocks than their records fill and start
+    # the data right after the last record; ezc3d follows the records, so the check does too.
     data_start = struct.unpack(endian + "H", data[16:18])[0]
-    if data_start != 0 and (data_start - 1) * _BLOCK < end:
+    if data_start != 0 and (data_start - 1) * _BLOCK < records_end:
         raise FormatError(
-            path, f"header word 9: the data start at block {data_start}, inside the parameter section"
+            path,
+            f"header word 9: the data start at block {data_start} (byte {(data_start - 1) * _BLOCK}), "
+            f"inside the parameter records, which end at byte {records_end}",
         )
-    _check_records(path, data, start + 4, end, endian)
 
 
-def _check_records(path: Path, data: bytes, pos: int, end: int, endian: str) -> None:
+def _check_records(path: Path, data: bytes, pos: int, end: int, endian: str) -> int:
+    """Walk the records from ``pos``; return the byte where the last one ends."""
     groups: set[int] = set()
     members: dict[int, int] = {}  # group id -> byte of a parameter that names it
+    last = pos
     while pos + 2 <= end:
         n_name = abs(struct.unpack("b", data[pos : pos + 1])[0])
         gid = struct.unpack("b", data[pos + 1 : pos + 2])[0]
@@ -100,9 +106,11 @@ def _check_records(path: Path, data: bytes, pos: int, end: int, endian: str) -> 
             groups.add(-gid)
         if body + 1 > nxt or body + 1 + data[body] > nxt:
             raise FormatError(path, f"{where}: its data and description run past the next record")
+        last = body + 1 + data[body]
         if offset == 0:
             break
         pos = nxt
     for gid, at in members.items():
         if gid not in groups:
             raise FormatError(path, f"parameter record at byte {at}: group id {gid} names no group")
+    return last
