@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitlab.errors import FormatError, UnitsError
+from gaitlab.errors import FormatError, FormatWarning, UnitsError
 from gaitlab.io import (
     read_c3d,
     read_forces,
@@ -488,10 +488,11 @@ def test_truncated_trc(data_dir, tmp_path):
     shutil.copy(data_dir / "bmc/walk1.trc", path)
     lines = path.read_text().splitlines()
     path.write_text("\n".join(lines[:100]) + "\n")
-    with pytest.raises(
-        FormatError, match=r"header declares NumFrames=364 but 94 data rows were found \(truncated\?\)"
+    # the rows are read as they are (issue 12: headers of real files disagree with their data)
+    with pytest.warns(
+        FormatWarning, match=r"header declares NumFrames=364 but 94 data rows were found \(truncated\?\)"
     ):
-        read_trc(path)
+        assert read_trc(path).points_m.shape[0] == 94
 
 
 def test_c3d_error_names_the_file_once(data_dir, tmp_path):

@@ -10,25 +10,44 @@ A TRC file is tab-separated text::
     (optional blank line)
     1       0.000 617.2 1055.3 170.8 ...
 
-Points come back in metres in the file's own axes (OpenSim files are y-up); empty cells are
-NaN. Markers that have no sample at all (some exporters list virtual markers they never
-filled) are dropped and listed in ``metadata["empty_markers"]``. The declared ``Units`` are
-checked against the size of the marker cloud (:func:`gaitlab.io.units.check_length_units`).
+The reader follows the column structure of the data, not the header's counts, because real
+exporters disagree with their own headers:
+
+- header keys and values may be separated by runs of tabs or spaces (OpenSim's examples use
+  double tabs on the key line);
+- ``NumFrames`` and ``NumMarkers`` are checked against the rows and the names, never used to
+  read them (files cut from a longer take keep the long take's ``NumFrames``; exporters count
+  only the markers they filled);
+- the marker names of line 4 name the columns ``2 + 3k``; the coordinate labels of line 5 may
+  cover fewer markers (Motion Analysis, BMC) and are only checked to come in X/Y/Z triples;
+- a data row may end early by whole markers (trailing missing markers are NaN), and may carry
+  more columns than there are names (Motion Analysis appends its unnamed markers): those
+  columns are left out and counted in ``metadata["unnamed_markers"]``.
+
+Where the header disagrees with the data a :class:`~gaitlab.errors.FormatWarning` says what was
+declared and what was read. Points come back in metres in the file's own axes (OpenSim files
+are y-up); empty cells are NaN. Markers that have no sample at all are dropped and listed in
+``metadata["empty_markers"]``. The declared ``Units`` are checked against the size of the marker
+cloud (:func:`gaitlab.io.units.check_length_units`).
 """
 
 from __future__ import annotations
 
 import os
+import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from gaitlab.errors import FormatError
+from gaitlab.errors import FormatError, FormatWarning
 from gaitlab.io.recording import Recording
 from gaitlab.io.text import parse_float, parse_rows, read_text, reader, snap_uniform_time
 from gaitlab.io.units import check_length_units, detect_length_unit, length_factor, normalise_length_unit
 
 __all__ = ["read_trc"]
+
+_RATE_KEYS = ("DataRate", "CameraRate")
 
 
 def _header(path: Path, lines: list[str]) -> dict[str, str]:
@@ -36,30 +55,87 @@ def _header(path: Path, lines: list[str]) -> dict[str, str]:
         raise FormatError(path, f"truncated header: {len(lines)} lines, a TRC header has 5")
     if not lines[0].startswith("PathFileType"):
         raise FormatError(path, f"line 1: expected 'PathFileType ...', got {lines[0][:40]!r}")
-    keys = [k.strip() for k in lines[1].split("\t") if k.strip()]
-    values = [v.strip() for v in lines[2].split("\t")]
-    if len(values) < len(keys):
-        raise FormatError(path, f"line 3 has {len(values)} values for the {len(keys)} keys of line 2")
-    header = dict(zip(keys, values))
-    for key in ("DataRate", "NumFrames", "NumMarkers"):
-        if key not in header:
-            raise FormatError(path, f"header line 2 has no {key}; it has {', '.join(keys)}")
+    keys = lines[1].split()
+    values = lines[2].split()
+    if len(values) != len(keys):
+        # a value cell left empty: only the cell positions of the tab layout can align them
+        by_tab = lines[1].rstrip("\r\n").split("\t"), lines[2].rstrip("\r\n").split("\t")
+        if len(by_tab[0]) != len(by_tab[1]):
+            raise FormatError(path, f"line 3 has {len(values)} values for the {len(keys)} keys of line 2")
+        pairs = [(k.strip(), v.strip()) for k, v in zip(*by_tab) if k.strip()]
+    else:
+        pairs = list(zip(keys, values))
+    header = dict(pairs)
+    if not any(key in header for key in _RATE_KEYS):
+        raise FormatError(path, f"header line 2 has no DataRate; it has {', '.join(keys)}")
     return header
 
 
+def _split(line: str) -> list[str]:
+    """Fields of a names or data line: tab cells (empty cells kept), or whitespace runs without tabs."""
+    line = line.rstrip("\r\n")
+    return line.split("\t") if "\t" in line else line.split()
+
+
 def _marker_names(path: Path, lines: list[str]) -> list[str]:
-    names_row = lines[3].rstrip("\r\n").split("\t")
+    names_row = _split(lines[3])
     if len(names_row) < 2 or names_row[0].strip() != "Frame#":
         raise FormatError(path, f"line 4: expected 'Frame#<tab>Time<tab>names...', got {lines[3][:40]!r}")
     names = [n.strip() for n in names_row[2:] if n.strip()]
-    coords = [c.strip() for c in lines[4].split("\t") if c.strip()]
-    if len(coords) != 3 * len(names):
+    if not names:
+        raise FormatError(path, "line 4 names no marker")
+    coords = [c.strip() for c in _split(lines[4]) if c.strip()]
+    if len(coords) % 3 or len(coords) > 3 * len(names):
         raise FormatError(
             path,
             f"line 5 has {len(coords)} coordinate labels for the {len(names)} marker names of line 4 "
             f"(expected {3 * len(names)}: X/Y/Z of each)",
         )
     return names
+
+
+def _int_field(header: dict[str, str], key: str) -> int | None:
+    match = re.fullmatch(r"\s*(\d+)(?:\.0*)?\s*", header.get(key, ""))
+    return int(match.group(1)) if match else None
+
+
+def _data_rows(path: Path, lines: list[str], n_names: int) -> tuple[list[list[str]], int, list[int], int]:
+    """The rows cut or padded to ``2 + 3 * n_names`` cells, the first data line, the short lines
+    and the most markers any row carries."""
+    width = 2 + 3 * n_names
+    rows: list[list[str]] = []
+    short: list[int] = []
+    first_line = 0
+    most = 0
+    for number, line in enumerate(lines[5:], start=6):
+        if not line.strip():
+            if rows:
+                raise FormatError(path, f"line {number}: blank line inside the data")
+            continue
+        fields = _split(line)
+        if len(fields) > 2 and not fields[-1].strip() and (len(fields) - 2) % 3 == 1:
+            fields = fields[:-1]  # trailing tab
+        if len(fields) < 2 or (len(fields) - 2) % 3:
+            raise FormatError(
+                path,
+                f"line {number} has {len(fields)} fields, expected {width} (Frame#, Time and X/Y/Z of "
+                f"{n_names} markers); a row may end early or run on only by whole X/Y/Z triples",
+            )
+        most = max(most, (len(fields) - 2) // 3)
+        if len(fields) < width:
+            short.append(number)
+            fields = fields + [""] * (width - len(fields))
+        if not rows:
+            first_line = number
+        rows.append(fields[:width])
+    if not rows:
+        raise FormatError(path, "header only, no data rows")
+    return rows, first_line, short, most
+
+
+def _line_list(numbers: list[int]) -> str:
+    shown = ", ".join(str(n) for n in numbers[:5])
+    return shown + (f" and {len(numbers) - 5} more" if len(numbers) > 5 else "")
 
 
 @reader
@@ -74,47 +150,27 @@ def read_trc(path: str | os.PathLike[str], *, units: str | None = None) -> Recor
     Returns:
         A :class:`Recording` with points [m]; metadata ``units`` (as declared or detected),
         ``units_source`` (``"file"``, ``"parameter"`` or ``"detected"``), ``rate_hz``,
-        ``trc_header`` (all header fields) and ``empty_markers``.
+        ``trc_header`` (all header fields), ``empty_markers`` and ``unnamed_markers`` (how many
+        marker columns the rows carry beyond the names of line 4).
 
     Raises:
         FormatError: the file does not follow the layout above (names the line and field).
         UnitsError: the declared unit does not fit the size of the marker cloud.
+
+    Warns:
+        FormatWarning: the header's NumFrames, NumMarkers or coordinate labels disagree with the
+            data, rows end early, or rows carry unnamed marker columns (the data are followed).
     """
     path = Path(path)
     lines = read_text(path).splitlines()
     header = _header(path, lines)
     names = _marker_names(path, lines)
-    n_declared = int(parse_float(header["NumFrames"], path, "header NumFrames"))
-    rate_hz = parse_float(header["DataRate"], path, "header DataRate")
+    rate_key = next(key for key in _RATE_KEYS if key in header)
+    rate_hz = parse_float(header[rate_key], path, f"header {rate_key}")
     if not rate_hz > 0:
-        raise FormatError(path, f"header DataRate must be a positive rate [Hz], got {header['DataRate']!r}")
+        raise FormatError(path, f"header {rate_key} must be a positive rate [Hz], got {header[rate_key]!r}")
 
-    width = 2 + 3 * len(names)
-    rows: list[list[str]] = []
-    first_line = 0
-    for number, line in enumerate(lines[5:], start=6):
-        if not line.strip():
-            if rows:
-                raise FormatError(path, f"line {number}: blank line inside the data")
-            continue
-        fields = line.rstrip("\r\n").split("\t")
-        if len(fields) == width + 1 and not fields[-1].strip():
-            fields = fields[:-1]  # trailing tab
-        if len(fields) != width:
-            raise FormatError(
-                path,
-                f"line {number} has {len(fields)} fields, expected {width} "
-                f"(Frame#, Time and X/Y/Z of {len(names)} markers)",
-            )
-        if not rows:
-            first_line = number
-        rows.append(fields)
-    if not rows:
-        raise FormatError(path, "header only, no data rows")
-    if len(rows) != n_declared:
-        raise FormatError(
-            path, f"header declares NumFrames={n_declared} but {len(rows)} data rows were found (truncated?)"
-        )
+    rows, first_line, short, most = _data_rows(path, lines, len(names))
     data = parse_rows(rows, path, first_line, ["Frame#", "Time", *(f"{n}.{c}" for n in names for c in "XYZ")])
     time = data[:, 1]
     if not np.all(np.isfinite(time)) or np.any(np.diff(time) <= 0):
@@ -129,6 +185,8 @@ def read_trc(path: str | os.PathLike[str], *, units: str | None = None) -> Recor
     if duplicates:
         raise FormatError(path, f"duplicate marker names {', '.join(duplicates)} in line 4")
     raw = raw[:, seen]
+    unnamed = max(0, most - len(names))
+    _warn_disagreements(path, lines, header, len(rows), names, len(keep), short, unnamed)
 
     declared = header.get("Units", "").strip()
     if units is not None:
@@ -151,5 +209,44 @@ def read_trc(path: str | os.PathLike[str], *, units: str | None = None) -> Recor
             "rate_hz": float(rate_hz),
             "trc_header": dict(header),
             "empty_markers": tuple(empty),
+            "unnamed_markers": unnamed,
         },
     )
+
+
+def _warn_disagreements(
+    path: Path,
+    lines: list[str],
+    header: dict[str, str],
+    n_rows: int,
+    names: list[str],
+    n_sampled: int,
+    short: list[int],
+    unnamed: int,
+) -> None:
+    """One :class:`FormatWarning` listing every way the header disagrees with the data read."""
+    problems = []
+    n_frames = _int_field(header, "NumFrames")
+    if n_frames is not None and n_frames != n_rows:
+        problems.append(
+            f"header declares NumFrames={n_frames} but {n_rows} data rows were found (truncated?)"
+        )
+    n_markers = _int_field(header, "NumMarkers")
+    # exporters count either every name or only the markers they filled: both agree with the data
+    if n_markers is not None and n_markers not in (len(names), n_sampled):
+        problems.append(
+            f"header declares NumMarkers={n_markers} but line 4 names {len(names)} markers "
+            f"({n_sampled} with samples)"
+        )
+    n_labelled = sum(1 for c in _split(lines[4]) if c.strip()) // 3
+    if n_labelled not in (len(names), n_sampled):
+        problems.append(f"line 5 labels X/Y/Z of {n_labelled} markers but line 4 names {len(names)}")
+    if short:
+        problems.append(
+            f"{len(short)} rows end before the last of the {len(names)} named markers "
+            f"(missing markers read as NaN): lines {_line_list(short)}"
+        )
+    if unnamed:
+        problems.append(f"rows carry up to {unnamed} unnamed marker columns after the named ones (left out)")
+    if problems:
+        warnings.warn(FormatWarning(path, "; ".join(problems)), stacklevel=3)

@@ -1,0 +1,156 @@
+"""TRC files as real exporters write them: the reader follows the data, the header is only checked.
+
+Small files generated here run everywhere; the corpus tests (``data_dir``) pin what the real
+Motion Analysis, BMC, OpenSim, OpenCap and Pose2Sim files give.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gaitlab.errors import FormatError, FormatWarning
+from gaitlab.io import read_trc
+from tests._bad_files import walker_points, write_trc
+
+
+def _lines(tmp_path: Path, n_frames: int = 12) -> tuple[list[str], np.ndarray]:
+    points, names = walker_points(n_frames)
+    path = write_trc(tmp_path / "source.trc", points, names, 100.0, "mm")
+    return path.read_text().splitlines(), points
+
+
+def _write(tmp_path: Path, lines: list[str], name: str = "walk.trc") -> Path:
+    path = tmp_path / name
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_header_with_double_tabs_between_keys(tmp_path):
+    lines, points = _lines(tmp_path)
+    lines[1] = lines[1].replace("\t", "\t\t")
+    lines[2] = lines[2].replace("\t", "  \t")
+    rec = read_trc(_write(tmp_path, lines))
+    assert rec.metadata["trc_header"]["NumFrames"] == "12"
+    assert rec.metadata["trc_header"]["Units"] == "mm"
+    np.testing.assert_allclose(rec.points_m, points / 1000.0, atol=1e-8)
+
+
+def test_header_with_an_empty_value_cell(tmp_path):
+    lines, _ = _lines(tmp_path)
+    values = lines[2].split("\t")
+    values[5] = ""  # OrigDataRate left empty
+    lines[2] = "\t".join(values)
+    rec = read_trc(_write(tmp_path, lines))
+    assert rec.metadata["trc_header"]["Units"] == "mm"
+    assert rec.metadata["trc_header"]["OrigDataRate"] == ""
+
+
+def test_num_frames_that_disagree_with_the_rows_warn_and_the_rows_are_read(tmp_path):
+    lines, _ = _lines(tmp_path)
+    lines[2] = lines[2].replace("\t12\t", "\t900\t", 1)
+    with pytest.warns(FormatWarning, match=r"walk\.trc: header declares NumFrames=900 but 12 data rows"):
+        rec = read_trc(_write(tmp_path, lines))
+    assert rec.points_m.shape == (12, 4, 3)
+
+
+def test_num_markers_that_disagree_with_the_names_warn(tmp_path):
+    lines, _ = _lines(tmp_path)
+    values = lines[2].split("\t")
+    values[3] = "66"
+    lines[2] = "\t".join(values)
+    with pytest.warns(FormatWarning, match=r"NumMarkers=66 but line 4 names 4 markers \(4 with samples\)"):
+        assert read_trc(_write(tmp_path, lines)).points_m.shape[1] == 4
+
+
+def test_rows_ending_early_by_whole_markers_are_nan(tmp_path):
+    lines, points = _lines(tmp_path)
+    first = 6  # index of the first data line
+    lines[first + 3] = "\t".join(lines[first + 3].split("\t")[: 2 + 3 * 2])  # last two markers missing
+    with pytest.warns(FormatWarning, match=r"1 rows end before the last of the 4 named markers .*lines 10"):
+        rec = read_trc(_write(tmp_path, lines))
+    assert np.isnan(rec.points_m[3, 2:]).all()
+    np.testing.assert_allclose(rec.points_m[3, :2], points[3, :2] / 1000.0, atol=1e-8)
+
+
+def test_unnamed_marker_columns_after_the_names_are_left_out(tmp_path):
+    lines, points = _lines(tmp_path)
+    for k in range(6, len(lines)):
+        if k % 2:
+            lines[k] = lines[k].rstrip("\t") + "\t1.0\t2.0\t3.0\t4.0\t5.0\t6.0\t"
+    with pytest.warns(FormatWarning, match=r"rows carry up to 2 unnamed marker columns"):
+        rec = read_trc(_write(tmp_path, lines))
+    assert rec.point_names == ("PELVIS", "KNEE", "ANKLE", "TOE")
+    assert rec.metadata["unnamed_markers"] == 2
+    np.testing.assert_allclose(rec.points_m, points / 1000.0, atol=1e-8)
+
+
+def test_more_names_than_coordinate_labels_reads_every_named_column(tmp_path):
+    points, names = walker_points(10)
+    lines = write_trc(tmp_path / "source.trc", points, names, 100.0, "mm").read_text().splitlines()
+    lines[4] = "\t\t" + "\t".join(f"{c}{i + 1}" for i in range(2) for c in "XYZ") + "\t"
+    with pytest.warns(FormatWarning, match=r"line 5 labels X/Y/Z of 2 markers but line 4 names 4"):
+        rec = read_trc(_write(tmp_path, lines))
+    np.testing.assert_allclose(rec.points_m, points / 1000.0, atol=1e-8)
+
+
+def test_a_row_cut_inside_a_marker_is_an_error_naming_the_line(tmp_path):
+    lines, _ = _lines(tmp_path)
+    lines[8] = "\t".join(lines[8].split("\t")[:-2])
+    with pytest.raises(
+        FormatError, match=r"walk\.trc: line 9 has \d+ fields, expected 14 .*whole X/Y/Z triples"
+    ):
+        read_trc(_write(tmp_path, lines))
+
+
+def test_coordinate_labels_not_in_triples_are_an_error(tmp_path):
+    lines, _ = _lines(tmp_path)
+    lines[4] = lines[4].replace("Z4", "")
+    with pytest.raises(FormatError, match=r"line 5 has 11 coordinate labels for the 4 marker names"):
+        read_trc(_write(tmp_path, lines))
+
+
+def test_a_consistent_file_gives_no_warning(tmp_path):
+    lines, _ = _lines(tmp_path)
+    rec = read_trc(_write(tmp_path, lines))  # filterwarnings=error would raise on any warning
+    assert rec.metadata["unnamed_markers"] == 0
+
+
+#: corpus file → (frames read, markers kept, header NumFrames, header NumMarkers, warns)
+CORPUS_TRC = {
+    "corpus/T25_mac_gait.trc": (487, 33, 487, 66, True),
+    "corpus/V06_opensim_walk_free_01.trc": (73, 41, 900, 41, True),
+    "corpus/V07_bmc_trimmed_walk2.trc": (184, 28, 184, 28, False),
+    "corpus/T28_opencap_walk.trc": (222, 63, 222, 63, False),
+    "corpus/S00_P00_T01_BalancingTrial_0-100_filt_butterworth.trc": (100, 21, 100, 21, False),
+    "corpus/S00_P00_T01_BalancingTrial_0-100_filt_butterworth_LSTM.trc": (100, 64, 100, 64, False),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CORPUS_TRC))
+def test_corpus_trc(data_dir, name):
+    n_frames, n_markers, declared_frames, declared_markers, warns = CORPUS_TRC[name]
+    path = data_dir / name
+    if not path.exists():
+        pytest.skip(f"{name} is not in GAITLAB_DATA")
+    if warns:
+        with pytest.warns(FormatWarning, match=r"header declares"):
+            rec = read_trc(path)
+    else:
+        rec = read_trc(path)
+    assert rec.points_m.shape == (n_frames, n_markers, 3)
+    assert int(rec.metadata["trc_header"]["NumFrames"]) == declared_frames
+    assert int(rec.metadata["trc_header"]["NumMarkers"]) == declared_markers
+    assert np.isfinite(rec.points_m).any(axis=(0, 2)).all()
+
+
+def test_corpus_motion_analysis_unnamed_columns(data_dir):
+    path = data_dir / "corpus/T25_mac_gait.trc"
+    if not path.exists():
+        pytest.skip("corpus/T25_mac_gait.trc is not in GAITLAB_DATA")
+    with pytest.warns(FormatWarning, match=r"rows carry up to 72 unnamed marker columns"):
+        rec = read_trc(path)
+    assert rec.point_names[:3] == ("R.Shoulder", "R.Offset", "R.Elbow")
+    assert rec.metadata["units"] == "mm"
