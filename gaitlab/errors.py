@@ -32,7 +32,9 @@ __all__ = [
     "GaitlabError",
     "GapError",
     "JointNotFound",
+    "LandmarksNotFound",
     "LoadError",
+    "MarkerMappingError",
     "MarkerNotFound",
     "MatrixError",
     "ModeError",
@@ -134,6 +136,37 @@ class MarkerNotFound(GaitlabError, KeyError):
 
     def __str__(self) -> str:
         return str(self.args[0])
+
+
+class LandmarksNotFound(MarkerNotFound):
+    """No known marker set matches and the labels give no foot (forefoot with heel or ankle):
+    names the roles still missing, the closest labels for each, and how to map them."""
+
+    def __init__(
+        self,
+        missing: Iterable[str],
+        closest: dict[str, list[str]],
+        available: Iterable[str],
+        source: str = "",
+    ) -> None:
+        self.missing = tuple(missing)
+        self.closest = {r: list(closest.get(r, [])) for r in self.missing}
+        self.available = tuple(available)
+        self.source = source
+        where = f"{source}: " if source else ""
+        found = "; ".join(f"{r} (closest: {', '.join(c) or 'none'})" for r, c in self.closest.items())
+        KeyError.__init__(
+            self,
+            f"{where}no known marker set matches and no label names a foot (forefoot with heel or ankle); "
+            f"missing roles {found}. Map them in a TOML file, one line per role, such as "
+            'R_heel = "RCAL" or R_toe = ["RMT1", "RMT5"], and pass it with --markers MAP.toml '
+            "(markers= in load_trial; `gaitlab markers FILE` shows what resolves); "
+            f"the file has: {', '.join(self.available)}",
+        )
+
+
+class MarkerMappingError(GaitlabError, ValueError):
+    """A user marker mapping is unreadable, names an unknown role or a marker the file lacks."""
 
 
 class GapError(GaitlabError, ValueError):

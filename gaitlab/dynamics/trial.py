@@ -8,6 +8,7 @@ is a public function of its own module; this module only chains them and carries
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -19,9 +20,10 @@ from gaitlab.dynamics.measured import MeasuredInverseDynamics, inverse_dynamics_
 from gaitlab.errors import AnthropometryError, ModeError
 from gaitlab.io.read import read_recording
 from gaitlab.io.recording import Recording
-from gaitlab.kinematics import SagittalKinematics, detect_marker_set, sagittal_kinematics
+from gaitlab.kinematics import SagittalKinematics, read_mapping, sagittal_kinematics
 from gaitlab.kinematics.axes import align
 from gaitlab.kinematics.gaps import GapReport, fill_gaps
+from gaitlab.kinematics.landmarks import resolve_marker_set
 
 __all__ = ["MEASURED_SMOOTHING", "Trial", "load_trial", "subject_body", "trial_inverse_dynamics"]
 
@@ -61,6 +63,7 @@ def load_trial(
     static: str | os.PathLike[str] | None = None,
     max_gap: int = 10,
     trim: bool = False,
+    markers: str | os.PathLike[str] | Mapping[str, str | Sequence[str]] | None = None,
     **reader_kwargs: Any,
 ) -> Trial:
     """Read a marker file (``.c3d``, ``.trc``, positions ``.csv``) and compute its kinematics.
@@ -72,9 +75,13 @@ def load_trial(
         max_gap: longest marker gap filled by interpolation [frames]; longer gaps raise a
             :class:`~gaitlab.errors.GapError` naming the marker and frames unless ``trim``.
         trim: cut the trial to its longest stretch without long gaps.
+        markers: a user mapping of roles to marker names, as a TOML file or a mapping
+            (``{"R_heel": "RCAL", "R_toe": ["RMT1", "RMT5"]}``; roles in ``docs/kinematics.md``);
+            it takes precedence over the roles found from the labels.
     """
     raw = read_recording(path, forces=forces, **reader_kwargs)
-    marker_set = detect_marker_set(raw)
+    mapping = read_mapping(markers) if isinstance(markers, (str, os.PathLike)) else markers
+    marker_set = resolve_marker_set(raw, mapping)
     required = [n for n in marker_set.all_names() if n in raw.point_names]
     recording, report = fill_gaps(align(raw), max_gap, trim=trim, required=required)
     static_rec = None

@@ -1,7 +1,8 @@
 """Markers → joint centres → sagittal angles, gait events and cycles.
 
 Data flow: an aligned :class:`~gaitlab.io.recording.Recording` (world axes, metres) →
-:mod:`~gaitlab.kinematics.markersets` (which marker plays which role) →
+:mod:`~gaitlab.kinematics.landmarks` and :mod:`~gaitlab.kinematics.markersets` (which marker
+plays which role) →
 :mod:`~gaitlab.kinematics.joint_centres` (with static-trial
 :mod:`~gaitlab.kinematics.calibration`) → :mod:`~gaitlab.kinematics.sagittal` (segment pitches
 and the 11 public angles) → :class:`~gaitlab.trajectory.Trajectory`. Gait events
@@ -27,6 +28,7 @@ from gaitlab.kinematics.functional import (
     score_centre,
 )
 from gaitlab.kinematics.joint_centres import JointCentres, harrington_hip_centres, joint_centres
+from gaitlab.kinematics.landmarks import Landmarks, normalise_label, read_mapping, resolve_landmarks
 from gaitlab.kinematics.markersets import MARKER_SETS, MarkerSet, detect_marker_set
 from gaitlab.kinematics.result import SagittalKinematics
 from gaitlab.kinematics.sagittal import sagittal_kinematics
@@ -39,6 +41,7 @@ __all__ = [
     "FunctionalCentre",
     "FunctionalError",
     "JointCentres",
+    "Landmarks",
     "MarkerSet",
     "SagittalKinematics",
     "carry_points",
@@ -53,8 +56,11 @@ __all__ = [
     "harrington_hip_centres",
     "joint_centres",
     "kinematic_events",
+    "normalise_label",
     "normalised_cycles",
     "one_sided_kinematics",
+    "read_mapping",
+    "resolve_landmarks",
     "rigid_fit",
     "sagittal_kinematics",
     "score_centre",

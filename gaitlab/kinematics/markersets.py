@@ -23,7 +23,7 @@ centres its landmarks cannot give from its clusters (:mod:`~gaitlab.kinematics.f
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import cast
 
@@ -32,7 +32,7 @@ import numpy as np
 from gaitlab.errors import GaitlabError, MarkerNotFound
 from gaitlab.io.recording import Recording
 
-__all__ = ["MARKER_SETS", "MarkerSet", "detect_marker_set"]
+__all__ = ["MARKER_SETS", "ROLES", "MarkerSet", "detect_marker_set", "present_names"]
 
 _SIDE_ROLES = (
     "HJC",
@@ -70,12 +70,15 @@ class MarkerSet:
         functional_centres: find the hip, knee and ankle centres that the landmarks cannot
             give from the adjacent clusters (SCoRE), the trunk pitch from the pelvis cluster
             and the foot from its cluster (``docs/kinematics.md``).
+        substitutes: role → what stands in for an absent landmark
+            (:mod:`~gaitlab.kinematics.landmarks`), reported in the kinematics' metadata.
     """
 
     name: str
     roles: Mapping[str, str | tuple[str, ...]]
     description: str = ""
     functional_centres: bool = False
+    substitutes: Mapping[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         unknown = sorted(set(self.roles) - set(ROLES))
@@ -86,6 +89,7 @@ class MarkerSet:
             )
         roles = {r: (n,) if isinstance(n, str) else tuple(n) for r, n in self.roles.items()}
         object.__setattr__(self, "roles", MappingProxyType(roles))
+        object.__setattr__(self, "substitutes", MappingProxyType(dict(self.substitutes)))
 
     @property
     def sides(self) -> tuple[str, ...]:
@@ -101,9 +105,10 @@ class MarkerSet:
         return tuple(dict.fromkeys(n for names in self.roles.values() for n in names))
 
     def has(self, recording: Recording, role: str) -> bool:
-        """True when the set defines ``role`` and the recording has all of its markers."""
+        """True when the set defines ``role`` and the recording has all of its markers, each
+        seen in at least one frame (a label without samples counts as absent)."""
         names = self.names(role)
-        return bool(names) and recording.has(*names)
+        return bool(names) and recording.has(*names) and all(_seen(recording, n) for n in names)
 
     def point(self, recording: Recording, role: str) -> np.ndarray:
         """(T, 3) position of a point role [m]: the centroid of its markers."""
@@ -155,6 +160,16 @@ class MarkerSet:
         ]
         described[1:] = [f"or {d}" for d in described[1:]]
         return MarkerNotFound(described, recording.point_names, f"{recording.source} ({purpose})")
+
+
+def _seen(recording: Recording, name: str) -> bool:
+    return bool(np.isfinite(recording.point(name)).any())
+
+
+def present_names(recording: Recording) -> tuple[str, ...]:
+    """The recording's labels that hold at least one finite sample, in file order."""
+    seen = np.isfinite(recording.points_m).any(axis=(0, 2))
+    return tuple(n for n, ok in zip(recording.point_names, seen) if ok)
 
 
 def _sided(
@@ -331,20 +346,29 @@ def _score(mset: MarkerSet, names: Iterable[str]) -> float:
 
 
 def detect_marker_set(recording: Recording, candidates: Mapping[str, MarkerSet] | None = None) -> MarkerSet:
-    """The candidate set whose markers the recording has most of.
+    """The marker set of a recording: its roles found from the labels.
 
-    A set qualifies only when the recording has its heel and toe markers (of both sides, or
-    of the one side a set such as Winter's defines); among those, the one with the largest
-    fraction of its markers present wins.
+    With ``candidates`` given, only those sets are tried and the one whose markers the
+    recording has most of wins. A set qualifies only when the recording has its heel and
+    toe markers, with samples (of both sides, or of the one side a set such as Winter's
+    defines); among those, the one with the largest fraction of its markers present wins.
+
+    Without ``candidates``, a shipped set that qualifies gives its roles, and
+    :func:`~gaitlab.kinematics.landmarks.resolve_landmarks` finds the others (and every role
+    when no shipped set qualifies) from the synonym table, with its substitutes.
 
     Raises:
-        MarkerNotFound: no set qualifies; lists the heel/toe markers of the closest set.
+        MarkerNotFound: no set qualifies (``candidates`` given); lists the heel/toe markers
+            of the closest set. :class:`~gaitlab.errors.LandmarksNotFound` (a subclass) when
+            the labels give no usable foot.
     """
-    candidates = MARKER_SETS if candidates is None else candidates
-    scores = {name: _score(m, recording.point_names) for name, m in candidates.items()}
-    best = max(scores, key=lambda k: scores[k])
-    if scores[best] > 0:
-        return candidates[best]
+    if candidates is None:
+        from gaitlab.kinematics.landmarks import resolve_marker_set
+
+        return resolve_marker_set(recording)
+    best = _best_of(recording, candidates)
+    if best is not None:
+        return best
     # Name the closest set by raw overlap so the message is useful.
     overlap = {name: sum(n in recording.point_names for n in m.all_names()) for name, m in candidates.items()}
     closest = candidates[max(overlap, key=lambda k: overlap[k])]
@@ -354,3 +378,15 @@ def detect_marker_set(recording: Recording, candidates: Mapping[str, MarkerSet] 
         recording.point_names,
         f"{recording.source}: no known marker set matches (closest: {closest.name})",
     )
+
+
+def _best_of(recording: Recording, candidates: Mapping[str, MarkerSet]) -> MarkerSet | None:
+    present = present_names(recording)
+    scores = {name: _score(m, present) for name, m in candidates.items()}
+    best = max(scores, key=lambda k: scores[k])
+    return candidates[best] if scores[best] > 0 else None
+
+
+def best_shipped_set(recording: Recording) -> MarkerSet | None:
+    """The shipped set that qualifies best, or None."""
+    return _best_of(recording, MARKER_SETS)

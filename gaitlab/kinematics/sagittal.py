@@ -117,7 +117,8 @@ def sagittal_kinematics(
 
     Args:
         recording: walking trial **in world axes** (:func:`gaitlab.kinematics.axes.align`) [m].
-        marker_set: detected from the marker names when None.
+        marker_set: resolved from the marker labels when None
+            (:func:`~gaitlab.kinematics.markersets.detect_marker_set`).
         static: standing trial (feet flat), in world axes, same marker set: places knee and
             ankle centres the walking trial cannot see and zeroes the foot pitch.
         stance: (T,) ``"right"``/``"left"`` labels, or a sequence of gait events, or None to
@@ -200,6 +201,8 @@ def sagittal_kinematics(
     metadata = {
         "source": recording.source,
         "marker_set": ms.name,
+        "marker_roles": {r: list(n) for r, n in ms.roles.items()},
+        "marker_substitutes": dict(ms.substitutes),
         "static": static.source if static is not None else None,
         "joint_centre_methods": dict(jc.methods),
         "foot_offsets_rad": foot_offsets,

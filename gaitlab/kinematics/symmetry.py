@@ -199,6 +199,9 @@ def one_sided_kinematics(recording: Recording, ms: MarkerSet, stance: Any = None
         metadata={
             "source": recording.source,
             "marker_set": ms.name,
+            "marker_roles": {r: list(n) for r, n in ms.roles.items()},
+            "marker_substitutes": dict(ms.substitutes),
+            "one_sided": side,
             "static": None,
             "joint_centre_methods": {f"{k}_{s}": "marker" for k in ("hip", "knee", "ankle", "heel", "toe")}
             | {f"{k}_{o}": "symmetry" for k in ("hip", "knee", "ankle", "heel", "toe")},
