@@ -27,13 +27,15 @@ from __future__ import annotations
 import os
 import re
 import struct
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gaitlab.errors import FormatError, UnitsError
+from gaitlab.errors import FormatError, FormatWarning, UnitsError
 from gaitlab.io.c3d_layout import check_layout as _check_layout
+from gaitlab.io.c3d_points import check_motion, choose_markers, merged
 from gaitlab.io.forces import cop_and_free_moment
 from gaitlab.io.recording import Event, ForcePlate, Recording
 from gaitlab.io.text import reader
@@ -82,8 +84,8 @@ def _strings(params: dict, group: str, name: str) -> list[str]:
     return out
 
 
-def _declared_frames(path: Path) -> int | None:
-    """Frame count the C3D header declares (ezc3d silently reads what is there)."""
+def _declared_frames(path: Path) -> tuple[int | None, int]:
+    """Frame count (None past 65535) and analog values per frame the C3D header declares."""
     with path.open("rb") as fh:
         head = fh.read(512)
         if len(head) < 512:
@@ -93,10 +95,11 @@ def _declared_frames(path: Path) -> int | None:
         fh.seek((head[0] - 1) * 512 + 3)
         processor = fh.read(1)
     endian = ">" if processor == b"\x56" else "<"  # 86 = MIPS, big-endian; Intel/DEC little
+    analog_values = struct.unpack(endian + "H", head[4:6])[0]
     first, last = struct.unpack(endian + "HH", head[6:10])
     if last == 0xFFFF:  # long recordings overflow the 16-bit field
-        return None
-    return last - first + 1
+        return None, analog_values
+    return last - first + 1, analog_values
 
 
 def _open(path: Path, force_plates: bool, layout: bool = True) -> dict:
@@ -104,7 +107,7 @@ def _open(path: Path, force_plates: bool, layout: bool = True) -> dict:
         raise FormatError(path, "no such file")
     if path.stat().st_size == 0:
         raise FormatError(path, "empty file")
-    declared = _declared_frames(path)
+    declared, analog_values = _declared_frames(path)
     if layout:
         _check_layout(path)  # ezc3d crashes or hangs on some broken parameter sections
     ezc3d = _ezc3d()
@@ -112,21 +115,34 @@ def _open(path: Path, force_plates: bool, layout: bool = True) -> dict:
         c3d = ezc3d.c3d(str(path), extract_forceplat_data=force_plates)
     except Exception as exc:
         problem = f"ezc3d cannot read it ({type(exc).__name__}: {exc})"
-        if force_plates:
-            try:  # is it only the force-platform module that fails?
-                ezc3d.c3d(str(path), extract_forceplat_data=False)
-            except Exception:
-                pass
-            else:
-                problem = (
-                    f"ezc3d cannot compute its force platforms ({type(exc).__name__}: {exc}); "
-                    "read_c3d(path, force_plates=False) reads the rest"
-                )
-        raise FormatError(path, problem) from exc
+        if not force_plates:
+            raise FormatError(path, problem) from exc
+        try:  # is it only the force-platform module that fails? Then the markers are still good
+            c3d = ezc3d.c3d(str(path), extract_forceplat_data=False)
+        except Exception:
+            raise FormatError(path, problem) from exc
+        problem = f"ezc3d cannot compute its force platforms ({type(exc).__name__}: {exc})"
+        warnings.warn(FormatWarning(path, f"{problem}; plates skipped"), stacklevel=4)
+        c3d["data"]["platform"] = []
+    return _checked(path, c3d, declared, analog_values)
+
+
+def _checked(path: Path, c3d: dict, declared: int | None, analog_values: int) -> dict:
+    """``c3d`` once its frame count and frame size agree with the header."""
     n_read = c3d["data"]["points"].shape[2]
     if declared is not None and n_read != declared and c3d["header"]["points"]["size"] > 0:
         raise FormatError(
             path, f"truncated: the header declares {declared} frames but the file holds {n_read}"
+        )
+    analogs = c3d["data"]["analogs"]
+    read_values = analogs.shape[1] * analogs.shape[2] // n_read if n_read else analog_values
+    if read_values != analog_values and c3d["header"]["points"]["size"] > 0:
+        # ezc3d sizes a frame from the ANALOG parameters; the data follow the header
+        raise FormatError(
+            path,
+            f"header word 3 declares {analog_values} analog values a frame but the ANALOG "
+            f"parameters give {read_values} (USED {analogs.shape[1]}): the frames would be read "
+            "misaligned and the markers would be garbage",
         )
     return c3d
 
@@ -194,13 +210,21 @@ def _event(label: str, context: str) -> tuple[str, str] | None:
     return (kind, side) if kind and side else None
 
 
+def _event_seconds(times: Any) -> np.ndarray:
+    """``EVENT:TIMES`` in seconds. The C3D layout is (2, N): minutes, seconds per event, the
+    first index varying fastest on disk; ezc3d returns it as that (2, N) array or, for some
+    writers, flat as the disk holds it: minutes, seconds, minutes, seconds, ..."""
+    times = np.asarray(times, dtype=float)
+    pairs = times.reshape(-1, 2).T if times.ndim == 1 else times.reshape(2, -1)
+    return 60.0 * pairs[0] + pairs[1]
+
+
 def _events(c3d: dict) -> tuple[list[Event], list[tuple[str, str, float]]]:
     params = c3d["parameters"]
     labels = _strings(params, "EVENT", "LABELS")
     if labels:
         contexts = _strings(params, "EVENT", "CONTEXTS") or [""] * len(labels)
-        times = np.asarray(_param(params, "EVENT", "TIMES"), dtype=float).reshape(2, -1)
-        seconds = 60.0 * times[0] + times[1]
+        seconds = _event_seconds(_param(params, "EVENT", "TIMES", []))
     else:
         head = c3d["header"]["events"]
         pairs = [(lab, t) for lab, t in zip(head["events_label"], head["events_time"]) if lab.strip()]
@@ -213,6 +237,23 @@ def _events(c3d: dict) -> tuple[list[Event], list[tuple[str, str, float]]]:
         else:
             other.append((label.strip(), context.strip(), float(time)))
     return sorted(events, key=lambda e: e.time_s), other
+
+
+def _inside(path: Path, events: list[Event], time: np.ndarray, rate: float) -> list[Event]:
+    """The events within the trial (one frame's slack); a warning names those dropped."""
+    if not len(time):
+        return events
+    lo, hi = time[0] - 1.0 / rate, time[-1] + 1.0 / rate
+    outside = [e for e in events if not lo <= e.time_s <= hi]
+    if outside:
+        listed = ", ".join(f"{e.side} {e.kind} at {e.time_s:.3f} s" for e in outside)
+        warnings.warn(
+            FormatWarning(
+                path, f"events outside the trial ({time[0]:.3f}-{time[-1]:.3f} s) dropped: {listed}"
+            ),
+            stacklevel=4,
+        )
+    return [e for e in events if lo <= e.time_s <= hi]
 
 
 def _analogs(c3d: dict) -> dict[str, Any]:
@@ -375,11 +416,12 @@ def read_c3d(
     outputs_raw = raw.copy()  # a model output may be exactly (0, 0, 0); a marker may not
     raw[np.all(raw == 0.0, axis=2)] = np.nan
 
-    keep, outputs, position_units = _split_points(params, labels)
-    names = [labels[i] for i in keep]
-    duplicates = sorted({n for n in names if names.count(n) > 1})
-    if duplicates:
-        raise FormatError(path, f"duplicate point labels {', '.join(duplicates)} in POINT:LABELS")
+    candidates, outputs, position_units = _split_points(params, labels)
+    markers, unlabelled, label_notes = choose_markers(
+        path, labels, _strings(params, "POINT", "DESCRIPTIONS"), raw, candidates
+    )
+    names = [m.name for m in markers]
+    keep = [m.indices[0] for m in markers]
     declared = _units(params, "UNITS")
     try:
         if declared:
@@ -389,8 +431,10 @@ def read_c3d(
         factors = np.array([length_factor(position_units.get(i, unit)) for i in keep])
     except UnitsError as exc:
         raise FormatError.wrap(path, exc) from exc
-    points_m = raw[:, keep] * factors[None, :, None]
+    points_m = np.stack([merged(raw, m) for m in markers], axis=1) if markers else raw[:, keep]
+    points_m = points_m * factors[None, :, None]
     check_length_units(points_m, unit, str(path))
+    check_motion(path, points_m, names)
 
     first = int(header["first_frame"])  # 0-based in ezc3d
     time = (first + np.arange(n_frames)) / rate
@@ -399,6 +443,8 @@ def read_c3d(
         "units_source": unit_source,
         "rate_hz": rate,
         "first_frame": first + 1,
+        "unlabelled_points": tuple(unlabelled),
+        "duplicate_labels": tuple(label_notes),
     }
     metadata.update(_subject(params))
     model = {}
@@ -413,13 +459,19 @@ def read_c3d(
         model, outputs, metadata.get("subject_mass_kg")
     )
     events, other = _events(c3d)
+    events = _inside(path, events, time, rate)
     metadata["other_events"] = tuple(other)
     company = _param(params, "MANUFACTURER", "COMPANY")
     if company:
         metadata["manufacturer"] = str(company[0]).strip()
     if analogs:
         metadata.update(_analogs(c3d))
-    plates = _force_plates(c3d, path, points_m, first, unloaded_threshold_n) if force_plates else ()
+    plates: tuple[ForcePlate, ...] = ()
+    if force_plates:
+        try:
+            plates = _force_plates(c3d, path, points_m, first, unloaded_threshold_n)
+        except FormatError as exc:  # the markers are still good: kinematics go on
+            warnings.warn(FormatWarning(path, f"{exc.problem}; plates skipped"), stacklevel=3)
     if plates:
         metadata["force_plate_zero_frames"] = _zero_frames(params)
     return Recording(
