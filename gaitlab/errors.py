@@ -46,6 +46,7 @@ __all__ = [
     "SimulationDiverged",
     "SubspaceError",
     "TrajectoryError",
+    "TrialCutWarning",
     "TrialTimeout",
     "TrimError",
     "UnitsError",
@@ -170,14 +171,28 @@ class MarkerMappingError(GaitlabError, ValueError):
 
 
 class GapError(GaitlabError, ValueError):
-    """A marker has a gap longer than the fillable length."""
+    """Required markers have gaps longer than the fillable length; every such gap is listed.
 
-    def __init__(self, marker: str, first: int, last: int, max_gap: int, source: str = "") -> None:
-        self.marker, self.first, self.last, self.max_gap, self.source = marker, first, last, max_gap, source
+    ``gaps`` holds ``(marker, first, last)`` frame ranges (inclusive); ``marker``, ``first`` and
+    ``last`` are those of the first one.
+    """
+
+    def __init__(self, gaps: Iterable[tuple[str, int, int]], max_gap: int, source: str = "") -> None:
+        self.gaps = tuple((str(m), int(a), int(b)) for m, a, b in gaps)
+        self.marker, self.first, self.last = self.gaps[0]
+        self.max_gap, self.source = max_gap, source
         where = f"{source}: " if source else ""
+        if len(self.gaps) == 1:
+            n = self.last - self.first + 1
+            what = (
+                f"marker {self.marker!r} is missing in frames {self.first}-{self.last} ({n} frames), longer"
+            )
+        else:
+            markers = sorted({m for m, _, _ in self.gaps})
+            listed = "; ".join(f"{m!r} frames {a}-{b} ({b - a + 1} frames)" for m, a, b in self.gaps)
+            what = f"{len(markers)} markers have {len(self.gaps)} gaps ({listed}), each longer"
         super().__init__(
-            f"{where}marker {marker!r} is missing in frames {first}-{last} ({last - first + 1} frames), "
-            f"longer than the {max_gap}-frame gaps that are filled; trim the trial or raise max_gap"
+            f"{where}{what} than the {max_gap}-frame gaps that are filled; trim the trial or raise max_gap"
         )
 
 
@@ -198,6 +213,10 @@ class AxesError(GaitlabError, ValueError):
 
 class TrimError(GaitlabError, ValueError):
     """No stretch of the trial has every required marker seen with only short gaps."""
+
+
+class TrialCutWarning(GaitlabError, UserWarning):
+    """Part of a trial was dropped (a turn or a curved path); says which frames and why."""
 
 
 class EventError(GaitlabError, ValueError):

@@ -283,7 +283,23 @@ def test_a_filled_gap_reproduces_a_cubic() -> None:
     assert report.filled == (Gap("M0", 20, 27), Gap("M0", 40, 40))
     assert [g.length for g in report.filled] == [8, 1]
     assert report.kept is None and not report.trimmed and report.unfilled == ()
-    assert "filled M0 frames 20-27 (8 frames)" in report.summary()
+    assert "filled M0: 2 gaps, 9 frames, longest 8 frames" in report.summary()
+    assert report.per_marker() == {"M0": (2, 9, 8)}
+
+
+def test_the_summary_counts_per_marker_not_per_gap() -> None:
+    holed = _cubic(400)
+    holed[5:395:3] = np.nan  # 130 one-frame dropouts
+    other = _cubic(400) + 1.0
+    other[100:104] = np.nan
+    _, report = fill_gaps(_track_recording(holed, other, names=("RASI", "LASI")), max_gap=10)
+    lines = report.summary().splitlines()
+    assert len(report.filled) == 131 and len(lines) == 3
+    assert lines[0] == "gaps.trc: 131 gaps of at most 10 frames filled (134 frames) in 2 markers"
+    assert lines[1:] == [
+        "  filled LASI: 1 gaps, 4 frames, longest 4 frames",
+        "  filled RASI: 130 gaps, 130 frames, longest 1 frames",
+    ]
 
 
 def test_nothing_changes_without_gaps() -> None:
@@ -308,15 +324,45 @@ def test_a_long_gap_is_an_error_naming_marker_and_frames() -> None:
     assert (info.value.marker, info.value.first, info.value.last) == ("RHEE", 10, 21)
 
 
-def test_edge_gaps_are_not_extrapolated() -> None:
-    holed = _cubic()
-    holed[:2] = np.nan
-    with pytest.raises(GapError, match="marker 'M0' is missing in frames 0-1 "):
-        fill_gaps(_track_recording(holed), max_gap=10)
+def test_every_long_gap_of_every_marker_is_named_at_once() -> None:
+    a, b, c = _cubic(100), _cubic(100) + 1.0, _cubic(100) + 2.0
+    a[10:30] = np.nan
+    a[60:75] = np.nan
+    c[40:52] = np.nan
+    b[50:53] = np.nan  # short: not blocking
+    with pytest.raises(GapError) as info:
+        fill_gaps(_track_recording(a, b, c, names=("RKNE", "LKNE", "RANK")), max_gap=10)
+    assert info.value.gaps == (("RKNE", 10, 29), ("RANK", 40, 51), ("RKNE", 60, 74))
+    assert str(info.value) == (
+        "gaps.trc: 2 markers have 3 gaps ('RKNE' frames 10-29 (20 frames); 'RANK' frames 40-51 "
+        "(12 frames); 'RKNE' frames 60-74 (15 frames)), each longer than the 10-frame gaps that "
+        "are filled; trim the trial or raise max_gap"
+    )
+
+
+def test_edge_gaps_are_trimmed_without_asking() -> None:
+    truth_a, truth_b = _cubic(100), _cubic(100) + 1.0
+    a, b = truth_a.copy(), truth_b.copy()
+    a[:7] = np.nan  # enters the volume late
+    b[:3] = np.nan
+    b[88:] = np.nan  # leaves it early
+    a[50:54] = np.nan  # short: filled
+    filled, report = fill_gaps(_track_recording(a, b), max_gap=10)
+    assert report.kept == (7, 87) and report.n_frames == 100
+    assert filled.n_frames == 81
+    np.testing.assert_allclose(filled.time_s, _track_recording(a).time_s[7:88])
+    np.testing.assert_allclose(filled.points_m[:, 0], truth_a[7:88], atol=1e-12)
+    assert report.filled == (Gap("M0", 50, 53),)
+    assert "trimmed to frames 7-87 (81 of 100 frames)" in report.summary()
     holed = _cubic()
     holed[-1] = np.nan
-    with pytest.raises(GapError, match="frames 59-59 "):
-        fill_gaps(_track_recording(holed), max_gap=10)
+    assert fill_gaps(_track_recording(holed), max_gap=10)[1].kept == (0, 58)
+
+
+def test_a_marker_never_seen_is_a_trim_error_naming_it() -> None:
+    a, b = _cubic(), np.full((60, 3), np.nan)
+    with pytest.raises(TrimError, match=r"blocking gaps: 'M1' frames 0-59 \(60 frames\)"):
+        fill_gaps(_track_recording(a, b), max_gap=10)
 
 
 def test_trim_picks_the_longest_clean_stretch() -> None:
@@ -361,7 +407,8 @@ def test_trim_without_a_clean_stretch() -> None:
     a = _cubic()
     a[::2] = np.nan
     with pytest.raises(
-        TrimError, match=r"gaps.trc: no stretch .* longest gap is 'M0' in frames 0-0 \(1 frames\)"
+        TrimError,
+        match=r"gaps.trc: no stretch .* blocking gaps: 'M0' frames 0-0, 2-2, 4-4, 6-6, 8-8 and 25 more \(30 frames\)",
     ):
         fill_gaps(_track_recording(a), max_gap=0, trim=True)
 

@@ -1,4 +1,5 @@
-"""One trial from file to torques: read → align → fill gaps → kinematics → events → dynamics.
+"""One trial from file to torques: read → align → fill gaps → cut turns → kinematics → events
+→ dynamics.
 
 The thin orchestration layer the CLI, the batch driver and the normal-gait fit share. Each step
 is a public function of its own module; this module only chains them and carries the context
@@ -24,6 +25,7 @@ from gaitlab.kinematics import SagittalKinematics, read_mapping, sagittal_kinema
 from gaitlab.kinematics.axes import align
 from gaitlab.kinematics.gaps import GapReport, fill_gaps
 from gaitlab.kinematics.landmarks import resolve_marker_set
+from gaitlab.kinematics.turns import cut_to_straight
 
 __all__ = ["MEASURED_SMOOTHING", "Trial", "load_trial", "subject_body", "trial_inverse_dynamics"]
 
@@ -63,6 +65,7 @@ def load_trial(
     static: str | os.PathLike[str] | None = None,
     max_gap: int = 10,
     trim: bool = False,
+    straight: bool = True,
     markers: str | os.PathLike[str] | Mapping[str, str | Sequence[str]] | None = None,
     **reader_kwargs: Any,
 ) -> Trial:
@@ -74,7 +77,10 @@ def load_trial(
         static: a standing trial with the same markers (knee/ankle centres, foot zero).
         max_gap: longest marker gap filled by interpolation [frames]; longer gaps raise a
             :class:`~gaitlab.errors.GapError` naming the marker and frames unless ``trim``.
-        trim: cut the trial to its longest stretch without long gaps.
+        trim: cut the trial to its longest stretch without long gaps (missing frames at the
+            start or end are always cut away).
+        straight: cut a walk that turns to its longest straight stretch, with a
+            :class:`~gaitlab.errors.TrialCutWarning` (:mod:`gaitlab.kinematics.turns`).
         markers: a user mapping of roles to marker names, as a TOML file or a mapping
             (``{"R_heel": "RCAL", "R_toe": ["RMT1", "RMT5"]}``; roles in ``docs/kinematics.md``);
             it takes precedence over the roles found from the labels.
@@ -84,6 +90,9 @@ def load_trial(
     marker_set = resolve_marker_set(raw, mapping)
     required = [n for n in marker_set.all_names() if n in raw.point_names]
     recording, report = fill_gaps(align(raw), max_gap, trim=trim, required=required)
+    if straight:
+        first_frame = report.kept[0] if report.kept else 0
+        recording, _ = cut_to_straight(recording, marker_set, first_frame=first_frame)
     static_rec = None
     if static is not None:
         static_raw = read_recording(static)

@@ -1,14 +1,19 @@
-"""Marker gaps: fill the short ones, refuse or cut away the long ones (io recording → axes → **gaps** → sagittal).
+"""Marker gaps: fill the short ones, cut away the edges, refuse or cut the long ones
+(io recording → axes → **gaps** → turns → sagittal).
 
 Motion capture loses markers for a few frames when they are hidden. :func:`fill_gaps` fills each
 run of missing frames (a *gap*: NaN in any coordinate) of at most ``max_gap`` frames inside a
 marker's trajectory by a cubic spline through the nearest seen samples, per coordinate, and
-reports it. A longer gap, or missing frames at the start or end of the trial (extrapolation is
-not filling), is an error, or, with ``trim=True``, the trial is cut to its longest stretch in
-which every required marker is seen at both ends and has no gap longer than ``max_gap``.
+reports it. Missing frames at the start or end of the trial (a marker that enters the capture
+volume late or leaves it early) are not extrapolated: the trial is cut, without asking, to the
+frames between the first and the last in which every required marker is seen. A longer gap
+inside that span is an error naming every such gap of every required marker, or, with
+``trim=True``, the trial is cut to its longest stretch in which every required marker is seen at
+both ends and has no gap longer than ``max_gap``.
 
 Frames are numbered from 0 in the recording given to :func:`fill_gaps`; the report uses those
-numbers, also after a trim.
+numbers, also after a cut. :meth:`GapReport.summary` counts per marker (gaps, frames, longest
+gap), so a trial with hundreds of one-frame dropouts gives one line per marker.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from scipy.interpolate import CubicSpline
 from gaitlab.errors import GaitlabError, GapError, TrimError
 from gaitlab.io.recording import ForcePlate, Recording
 
-__all__ = ["Gap", "GapReport", "TrimError", "fill_gaps"]
+__all__ = ["Gap", "GapReport", "TrimError", "cut_frames", "fill_gaps"]
 
 
 @dataclass(frozen=True)
@@ -71,13 +76,24 @@ class GapReport:
     def trimmed(self) -> bool:
         return self.kept is not None
 
+    def per_marker(self, which: str = "filled") -> dict[str, tuple[int, int, int]]:
+        """``{marker: (gaps, frames, longest gap)}`` of the ``filled`` or ``unfilled`` gaps."""
+        counts: dict[str, tuple[int, int, int]] = {}
+        for g in getattr(self, which):
+            n, frames, longest = counts.get(g.marker, (0, 0, 0))
+            counts[g.marker] = (n + 1, frames + g.length, max(longest, g.length))
+        return dict(sorted(counts.items()))
+
     def summary(self) -> str:
-        """One line per event, for logs and the command line."""
-        lines = [f"{self.source}: {len(self.filled)} gaps of at most {self.max_gap} frames filled"]
-        lines += [f"  filled {g.marker} frames {g.first}-{g.last} ({g.length} frames)" for g in self.filled]
-        lines += [
-            f"  left missing {g.marker} frames {g.first}-{g.last} ({g.length} frames)" for g in self.unfilled
+        """A few lines for logs and the command line: per marker, not per gap."""
+        frames = sum(g.length for g in self.filled)
+        lines = [
+            f"{self.source}: {len(self.filled)} gaps of at most {self.max_gap} frames filled "
+            f"({frames} frames) in {len(self.per_marker())} markers"
         ]
+        for which, verb in (("filled", "filled"), ("unfilled", "left missing (not required)")):
+            for marker, (n, total, longest) in self.per_marker(which).items():
+                lines.append(f"  {verb} {marker}: {n} gaps, {total} frames, longest {longest} frames")
         if self.kept is not None:
             first, last = self.kept
             lines.append(f"  trimmed to frames {first}-{last} ({last - first + 1} of {self.n_frames} frames)")
@@ -101,13 +117,15 @@ def fill_gaps(
             markers are left as NaN and reported as ``unfilled``.
 
     Returns:
-        The filled (and maybe trimmed) recording, with force plates and events cut to the same
-        time span, and the report.
+        The filled (and maybe cut) recording, with force plates and events cut to the same
+        time span, and the report (``kept`` says which frames remain after a cut).
 
     Raises:
-        GapError: a required marker has a gap longer than ``max_gap`` or at the start or end
-            (``trim=False``); the message names the marker and the frames.
-        TrimError: with ``trim=True``, no stretch of at least 2 frames is clean.
+        GapError: required markers have gaps longer than ``max_gap`` between their first and
+            last seen frames (``trim=False``); the message lists every such gap (marker and
+            frames).
+        TrimError: no stretch of at least 2 frames is clean (every required marker seen, only
+            short gaps); the message lists every blocking gap.
         MarkerNotFound: a required marker is not in the recording.
 
     Example:
@@ -133,32 +151,37 @@ def fill_gaps(
         required_idx = sorted({names.index(n) for n in required})
     missing = ~np.all(np.isfinite(recording.points_m), axis=2)  # (T, n)
 
-    kept = None
     if trim:
         first, last = _longest_clean_stretch(missing[:, required_idx], max_gap)
-        if last - first + 1 < 2:
-            raise TrimError(_no_stretch_message(recording, missing, required_idx, max_gap))
-        if (first, last) != (0, recording.n_frames - 1):
-            kept = (first, last)
-            recording = _cut(recording, first, last)
-            missing = missing[first : last + 1]
+    else:
+        first, last = _seen_span(missing[:, required_idx])
+        if last - first + 1 >= 2:
+            long_gaps = [
+                (names[k], a + first, b + first)
+                for k in required_idx
+                for a, b in runs(missing[first : last + 1, k])
+                if b - a + 1 > max_gap
+            ]
+            if long_gaps:
+                raise GapError(sorted(long_gaps, key=lambda g: (g[1], g[0])), max_gap, recording.source)
+    if last - first + 1 < 2:
+        raise TrimError(_no_stretch_message(recording, missing, required_idx, max_gap))
+    kept = None
+    if (first, last) != (0, recording.n_frames - 1):
+        kept = (first, last)
+        recording = cut_frames(recording, first, last)
+        missing = missing[first : last + 1]
     offset = kept[0] if kept else 0
 
     points = np.array(recording.points_m)
     filled, unfilled = [], []
-    is_required = set(required_idx)
     for k, name in enumerate(names):
-        for first, last in _runs(missing[:, k]):
-            gap = Gap(name, first + offset, last + offset)
-            inside = first > 0 and last < recording.n_frames - 1
-            if inside and gap.length <= max_gap:
-                points[first : last + 1, k] = _interpolate(
-                    recording.time_s, points[:, k], missing[:, k], first, last
-                )
+        for a, b in runs(missing[:, k]):
+            gap = Gap(name, a + offset, b + offset)
+            if a > 0 and b < recording.n_frames - 1 and gap.length <= max_gap:
+                points[a : b + 1, k] = _interpolate(recording.time_s, points[:, k], missing[:, k], a, b)
                 filled.append(gap)
-            elif k in is_required:
-                raise GapError(name, gap.first, gap.last, max_gap, recording.source)
-            else:
+            else:  # only markers that are not required are left with gaps by the cut
                 unfilled.append(gap)
     report = GapReport(
         source=recording.source,
@@ -171,7 +194,17 @@ def fill_gaps(
     return dataclasses.replace(recording, points_m=points), report
 
 
-def _runs(missing: np.ndarray) -> list[tuple[int, int]]:
+def _seen_span(missing: np.ndarray) -> tuple[int, int]:
+    """(first, last) frames between which every column has been seen; (0, -1) when one never is."""
+    seen = ~missing
+    if not seen.any(axis=0).all():
+        return 0, -1
+    starts = [int(np.argmax(col)) for col in seen.T]
+    ends = [len(col) - 1 - int(np.argmax(col[::-1])) for col in seen.T]
+    return max(starts, default=0), min(ends, default=len(seen) - 1)
+
+
+def runs(missing: np.ndarray) -> list[tuple[int, int]]:
     """(first, last) of every run of True in a 1-D boolean array."""
     padded = np.concatenate([[False], missing, [False]])
     edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
@@ -194,14 +227,14 @@ def _longest_clean_stretch(missing: np.ndarray, max_gap: int) -> tuple[int, int]
     n_frames = missing.shape[0]
     blocked = np.zeros(n_frames, dtype=bool)
     for k in range(missing.shape[1]):
-        for first, last in _runs(missing[:, k]):
+        for first, last in runs(missing[:, k]):
             at_edge = first == 0 or last == n_frames - 1
             if at_edge or last - first + 1 > max_gap:
                 blocked[first : last + 1] = True
     # (T,): numpy's stubs type any(axis=...) as a bool or an array, whatever the input's rank
     complete = cast(np.ndarray, ~missing.any(axis=1))
     best = (0, -1)
-    for first, last in _runs(~blocked):
+    for first, last in runs(~blocked):
         # Inside an unblocked run only short gaps remain; the ends must see every marker.
         seen = np.flatnonzero(complete[first : last + 1])
         if seen.size and seen[-1] - seen[0] > best[1] - best[0]:
@@ -212,27 +245,23 @@ def _longest_clean_stretch(missing: np.ndarray, max_gap: int) -> tuple[int, int]
 def _no_stretch_message(
     recording: Recording, missing: np.ndarray, required_idx: list[int], max_gap: int
 ) -> str:
-    worst = max(
-        (
-            (last - first + 1, recording.point_names[k], first, last)
-            for k in required_idx
-            for first, last in _runs(missing[:, k])
-        ),
-        key=lambda gap: (gap[0], -gap[2]),  # the longest, the earliest of equals
-        default=None,
-    )
-    what = (
-        f"; the longest gap is {worst[1]!r} in frames {worst[2]}-{worst[3]} ({worst[0]} frames)"
-        if worst
-        else ""
-    )
+    n_frames = recording.n_frames
+    blocking = []
+    for k in required_idx:
+        gaps = [(a, b) for a, b in runs(missing[:, k]) if a == 0 or b == n_frames - 1 or b - a + 1 > max_gap]
+        if gaps:
+            shown = ", ".join(f"{a}-{b}" for a, b in gaps[:5])
+            more = f" and {len(gaps) - 5} more" if len(gaps) > 5 else ""
+            frames = sum(b - a + 1 for a, b in gaps)
+            blocking.append(f"{recording.point_names[k]!r} frames {shown}{more} ({frames} frames)")
+    what = f"; blocking gaps: {'; '.join(blocking)}" if blocking else ""
     return (
-        f"{recording.source}: no stretch of at least 2 of the {recording.n_frames} frames has every "
+        f"{recording.source}: no stretch of at least 2 of the {n_frames} frames has every "
         f"required marker seen at both ends and gaps of at most {max_gap} frames{what}"
     )
 
 
-def _cut(recording: Recording, first: int, last: int) -> Recording:
+def cut_frames(recording: Recording, first: int, last: int) -> Recording:
     """Frames first..last (inclusive), with force-plate samples and events in that time span."""
     start, stop = float(recording.time_s[first]), float(recording.time_s[last])
     plates = tuple(_cut_plate(fp, start, stop) for fp in recording.force_plates)
