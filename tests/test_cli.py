@@ -68,7 +68,19 @@ def test_id_command_reports_bad_input(tmp_path: Path, capsys: pytest.CaptureFixt
     assert "body mass must be in (0, 500] kg, got -3.0" in capsys.readouterr().err
 
 
-SUBCOMMANDS = ("model", "angles", "id", "synth", "play", "reproduce", "compare", "batch", "data", "demo")
+SUBCOMMANDS = (
+    "model",
+    "angles",
+    "id",
+    "markers",
+    "synth",
+    "play",
+    "reproduce",
+    "compare",
+    "batch",
+    "data",
+    "demo",
+)
 
 
 def test_every_subcommand_in_the_help_has_its_own_help(capsys: pytest.CaptureFixture[str]) -> None:

@@ -6,6 +6,7 @@ of its family:
 
 * :mod:`~gaitlab.cli.model`: ``model`` (the body as URDF) and ``demo`` (the built-in normal gait).
 * :mod:`~gaitlab.cli.trials`: ``angles`` and ``id``, one recorded trial to angles or torques.
+* :mod:`~gaitlab.cli.markers`: ``markers``, the role → marker table of a file before any computation.
 * :mod:`~gaitlab.cli.synth`: ``synth`` (a walk under a load or a limp) and ``play`` (watch it).
 * :mod:`~gaitlab.cli.study`: ``reproduce`` (the study end to end) and ``compare`` (a distance matrix).
 * :mod:`~gaitlab.cli.data`: ``batch`` (a folder of trials) and ``data`` (the public datasets).
@@ -22,7 +23,7 @@ import sys
 
 import gaitlab
 from gaitlab import GaitlabError
-from gaitlab.cli import data, model, study, synth, trials
+from gaitlab.cli import data, markers, model, study, synth, trials
 
 __all__ = ["build_parser", "main"]
 
@@ -31,6 +32,7 @@ _SUBCOMMANDS = (
     model.add_model,
     trials.add_angles,
     trials.add_id,
+    markers.add_markers,
     synth.add_synth,
     synth.add_play,
     study.add_reproduce,

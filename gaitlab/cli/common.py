@@ -56,6 +56,17 @@ def add_trial_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--trim", action="store_true", help="cut the trial to its longest stretch without long gaps"
     )
+    add_markers_arg(p)
+
+
+def add_markers_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--markers",
+        type=Path,
+        default=None,
+        metavar="MAP.toml",
+        help='roles to marker names (role = "marker" or ["m1", "m2"]), over the ones found from the labels',
+    )
 
 
 def add_smoothing_args(p: argparse.ArgumentParser) -> None:

@@ -39,7 +39,9 @@ def add_angles(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 def cmd_angles(a: argparse.Namespace) -> int:
     from gaitlab.dynamics import trial as pipeline
 
-    trial = pipeline.load_trial(a.file, forces=a.grf, static=a.static, max_gap=a.max_gap, trim=a.trim)
+    trial = pipeline.load_trial(
+        a.file, forces=a.grf, static=a.static, max_gap=a.max_gap, trim=a.trim, markers=a.markers
+    )
     kin = trial.kinematics
     gaitlab.write_table_csv(a.output, kin.time_s, kin.stance, kin.angles_rad)
     if a.plot is not None:
@@ -104,7 +106,9 @@ def cmd_id(a: argparse.Namespace) -> int:
         return 0
     from gaitlab.dynamics import trial as pipeline
 
-    trial = pipeline.load_trial(a.angles, forces=a.grf, static=a.static, max_gap=a.max_gap, trim=a.trim)
+    trial = pipeline.load_trial(
+        a.angles, forces=a.grf, static=a.static, max_gap=a.max_gap, trim=a.trim, markers=a.markers
+    )
     # None (not given) means the file's mass and height, and the pipeline's cut-off
     body = pipeline.subject_body(trial, a.mass, a.height, a.table)
     mode: Literal["grf", "study"] = a.mode or ("grf" if trial.recording.force_plates else "study")
