@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from gaitlab.errors import FormatError, FormatWarning
-from gaitlab.io import read_trc
+from gaitlab.io import read_grf_mot, read_trc
+from gaitlab.io.opensim import read_external_loads
 from tests._bad_files import walker_points, write_trc
 
 
@@ -154,3 +155,86 @@ def test_corpus_motion_analysis_unnamed_columns(data_dir):
         rec = read_trc(path)
     assert rec.point_names[:3] == ("R.Shoulder", "R.Offset", "R.Elbow")
     assert rec.metadata["units"] == "mm"
+
+
+def _grf_mot(path: Path, sets: list[tuple[str, str]], n: int = 6) -> Path:
+    """A ground-reaction .mot with one force/point/torque set per (prefix, side) [N, m, N·m]."""
+    cols = ["time"]
+    for prefix, side in sets:
+        cols += [f"{prefix}ground_force_{side}{k}{a}" for k in "vp" for a in "xyz"]
+        cols += [f"{prefix}ground_torque_{side}{a}" for a in "xyz"]
+    rows = []
+    for i in range(n):
+        values = []
+        for s in range(len(sets)):
+            values += [10.0 * s, 700.0 + i, 5.0, 0.1 * i, 0.0, 0.2 * s, 0.0, 1.5 * s, 0.0]
+        rows.append("\t".join([f"{0.01 * i:.2f}", *(f"{v:.3f}" for v in values)]))
+    head = f"grf\nversion=1\nnRows={n}\nnColumns={len(cols)}\ninDegrees=yes\nendheader\n"
+    path.write_text(head + "\t".join(cols) + "\n" + "\n".join(rows) + "\n")
+    return path
+
+
+def _external_loads(path: Path, datafile: str, forces: dict[str, str]) -> Path:
+    items = "".join(
+        f'<ExternalForce name="f{k}"><applied_to_body>{body}</applied_to_body>'
+        f"<force_expressed_in_body>ground</force_expressed_in_body>"
+        f"<point_identifier>{ident[:-1]}p</point_identifier><force_identifier>{ident}</force_identifier>"
+        f"</ExternalForce>"
+        for k, (ident, body) in enumerate(forces.items())
+    )
+    path.write_text(
+        '<?xml version="1.0" encoding="UTF-8" ?><OpenSimDocument Version="40000">'
+        f'<ExternalLoads name="loads"><objects>{items}</objects><groups />'
+        f"<datafile>{datafile}</datafile></ExternalLoads></OpenSimDocument>"
+    )
+    return path
+
+
+def test_opensim4_grf_names_with_sides(tmp_path):
+    path = _grf_mot(tmp_path / "walk_grf.mot", [("", "r_"), ("", "l_")])
+    right, left = read_grf_mot(path)
+    assert {p.name: p.foot for p in (right, left)} == {"ground_force_r": "right", "ground_force_l": "left"}
+    np.testing.assert_allclose(left.free_moment_nm[:, 1], 1.5)
+    np.testing.assert_allclose(left.cop_m[:, 2], 0.2)
+
+
+def test_numbered_opensim4_sets_and_old_names_read_alike(tmp_path):
+    new = read_grf_mot(_grf_mot(tmp_path / "new.mot", [("1_", "r_"), ("2_", "l_")]))
+    old = read_grf_mot(_grf_mot(tmp_path / "old.mot", [("", ""), ("1_", "")]))
+    assert [p.name for p in new] == ["1_ground_force_r", "2_ground_force_l"]
+    assert [p.foot for p in new] == ["right", "left"]
+    assert [p.foot for p in old] == ["right", "left"]  # the Gait2354 example's default
+    for a, b in zip(new, old):
+        np.testing.assert_allclose(a.force_n, b.force_n)
+
+
+def test_external_loads_beside_the_file_assign_the_feet(tmp_path):
+    path = _grf_mot(tmp_path / "walk_grf.mot", [("", ""), ("1_", ""), ("2_", "")])
+    _external_loads(
+        tmp_path / "walk_loads.xml",
+        "C:\\lab\\walk_grf.mot",
+        {"ground_force_v": "calcn_l", "1_ground_force_v": "calcn_r", "2_ground_force_v": "toes_l"},
+    )
+    (tmp_path / "other.xml").write_text("<not-opensim/>")
+    assert [p.foot for p in read_grf_mot(path)] == ["left", "right", "left"]
+    assert [p.foot for p in read_grf_mot(path, feet={"2_": "right"})] == [None, None, "right"]
+
+
+def test_external_loads_for_another_file_are_ignored(tmp_path):
+    path = _grf_mot(tmp_path / "walk_grf.mot", [("", "r_"), ("", "l_")])
+    _external_loads(tmp_path / "loads.xml", "run_grf.mot", {"ground_force_r_v": "calcn_l"})
+    assert [p.foot for p in read_grf_mot(path)] == ["right", "left"]
+
+
+def test_external_loads_on_a_body_without_side_is_an_error(tmp_path):
+    xml = _external_loads(tmp_path / "loads.xml", "walk_grf.mot", {"ground_force_v": "platform"})
+    with pytest.raises(FormatError, match=r"loads\.xml: ExternalForce 'f0' acts on body 'platform'"):
+        read_external_loads(xml)
+
+
+def test_opensim4_set_missing_an_axis_names_the_column(tmp_path):
+    path = _grf_mot(tmp_path / "walk_grf.mot", [("", "r_")])
+    text = path.read_text().replace("ground_force_r_pz", "ground_force_r_qz")
+    path.write_text(text)
+    with pytest.raises(FormatError, match=r"set 'r_' lacks columns ground_force_r_pz"):
+        read_grf_mot(path)

@@ -15,10 +15,11 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
-from pathlib import Path
+from pathlib import Path, PureWindowsPath
 from types import MappingProxyType
+from xml.etree import ElementTree
 
 import numpy as np
 
@@ -26,14 +27,29 @@ from gaitlab.errors import FormatError
 from gaitlab.io.recording import ForcePlate
 from gaitlab.io.text import parse_float, parse_rows, read_text, reader, snap_uniform_time
 
-__all__ = ["DEFAULT_GRF_FEET", "OpenSimTable", "read_grf_mot", "read_opensim_table"]
+__all__ = [
+    "DEFAULT_GRF_FEET",
+    "OpenSimTable",
+    "external_loads_beside",
+    "read_external_loads",
+    "read_grf_mot",
+    "read_opensim_table",
+]
 
 #: Which foot each ground-force prefix acts on in the OpenSim Gait2354 example
 #: (``subject01_walk1_grf.mot``): the unprefixed set on ``calcn_r``, ``1_`` on ``calcn_l``.
 DEFAULT_GRF_FEET: Mapping[str, str] = MappingProxyType({"": "right", "1_": "left"})
 
 _TRANSLATION_SUFFIXES = ("_tx", "_ty", "_tz")
-_GRF = re.compile(r"^(?P<prefix>.*?)ground_(?P<kind>force_v|force_p|torque_)(?P<axis>[xyz])$")
+#: Ground-reaction columns in both namings: OpenSim 3 ``[N_]ground_force_v[xyz]``,
+#: ``[N_]ground_force_p[xyz]``, ``[N_]ground_torque_[xyz]`` and OpenSim 4
+#: ``[N_]ground_force_<side>_v[xyz]``, ``..._p[xyz]``, ``[N_]ground_torque_<side>_[xyz]``
+#: (``<side>`` ``r``, ``l`` or a plate number). The set is the prefix plus the side.
+_GRF = re.compile(
+    r"^(?P<prefix>.*?)ground_(?:force_(?P<fside>(?:[A-Za-z0-9]+_)?)(?P<fkind>[vp])"
+    r"|torque_(?P<tside>(?:[A-Za-z0-9]+_)?))(?P<axis>[xyz])$"
+)
+_SIDE_FEET: Mapping[str, str] = MappingProxyType({"r_": "right", "l_": "left"})
 
 
 @dataclass(frozen=True)
@@ -149,7 +165,7 @@ def read_opensim_table(path: str | os.PathLike[str]) -> OpenSimTable:
 def read_grf_mot(
     path: str | os.PathLike[str],
     *,
-    feet: Mapping[str, str] = DEFAULT_GRF_FEET,
+    feet: Mapping[str, str] | None = None,
     unloaded_threshold_n: float = 10.0,
 ) -> tuple[ForcePlate, ...]:
     """Force plates of an OpenSim ground-reaction file (``ground_force_v[xyz]``, ...).
@@ -157,49 +173,62 @@ def read_grf_mot(
     Each set of columns ``<prefix>ground_force_v[xyz]`` (force [N]), ``<prefix>ground_force_p[xyz]``
     (centre of pressure [m]) and optionally ``<prefix>ground_torque_[xyz]`` (free moment [N·m])
     becomes one plate named ``<prefix>ground_force``; prefixes are e.g. ``""`` and ``"1_"``.
+    OpenSim 4 names (``ground_force_r_vx``, ``ground_force_r_px``, ``ground_torque_r_x``,
+    ``1_ground_force_l_vx``, ...) are read the same way; their set key is the prefix plus the
+    side (``"r_"``, ``"1_l_"``) and the plate is named ``ground_force_r``, ``1_ground_force_l``.
 
     Args:
         path: the ``.mot`` file.
-        feet: foot (``"right"``/``"left"``) each prefix acts on; prefixes not listed get
-            ``foot=None``. The default is the Gait2354 example's assignment.
+        feet: foot (``"right"``/``"left"``) each set key acts on; keys not listed get
+            ``foot=None``. When None: the bodies of an OpenSim ExternalLoads ``.xml`` beside
+            the file that names it (:func:`read_external_loads`), else ``r_``/``l_`` sides, else
+            :data:`DEFAULT_GRF_FEET` (the Gait2354 example's assignment).
         unloaded_threshold_n: below this force magnitude [N] the centre of pressure is NaN.
 
     Raises:
         FormatError: no ground-force columns, or a set lacks some of its x/y/z columns.
     """
     table = read_opensim_table(path)
-    groups: dict[str, dict[str, dict[str, int]]] = {}
+    groups: dict[tuple[str, str], dict[str, dict[str, int]]] = {}
     for j, name in enumerate(table.columns):
         match = _GRF.match(name)
         if match:
-            kinds = groups.setdefault(match["prefix"], {})
-            kinds.setdefault(match["kind"], {})[match["axis"]] = j
+            side = match["fside"] if match["fkind"] else match["tside"]
+            kind = f"force_{match['fkind']}" if match["fkind"] else "torque_"
+            kinds = groups.setdefault((match["prefix"], side or ""), {})
+            kinds.setdefault(kind, {})[match["axis"]] = j
     if not groups:
-        raise FormatError(path, "no ground_force_v[xyz] columns: not a ground-reaction file")
+        raise FormatError(
+            path,
+            "no ground_force_v[xyz] or ground_force_<side>_v[xyz] columns: not a ground-reaction file",
+        )
+    if feet is None:
+        feet = _default_feet(Path(path), groups)
     time = snap_uniform_time(table.time_s)
     plates = []
-    for prefix in sorted(groups, key=lambda p: (p != "", p)):
-        kinds = groups[prefix]
+    for key in sorted(groups, key=lambda k: k != ("", "")):  # the unprefixed set first, then file order
+        kinds = groups[key]
+        label = "".join(key)
         arrays = {}
         for kind in ("force_v", "force_p", "torque_"):
             axes = kinds.get(kind, {})
             if kind == "torque_" and not axes:
                 arrays[kind] = np.zeros((table.data.shape[0], 3))
                 continue
-            missing = [f"{prefix}ground_{kind}{a}" for a in "xyz" if a not in axes]
+            missing = [_column_name(key, kind, a) for a in "xyz" if a not in axes]
             if missing:
-                raise FormatError(path, f"ground-reaction set {prefix!r} lacks columns {', '.join(missing)}")
+                raise FormatError(path, f"ground-reaction set {label!r} lacks columns {', '.join(missing)}")
             arrays[kind] = table.data[:, [axes[a] for a in "xyz"]]
         force = arrays["force_v"]
         cop = np.where(
             (np.linalg.norm(force, axis=1) < unloaded_threshold_n)[:, None], np.nan, arrays["force_p"]
         )
-        foot = feet.get(prefix)
+        foot = feet.get(label)
         if foot not in (None, "right", "left"):
-            raise FormatError(path, f"feet[{prefix!r}] must be 'right' or 'left', got {foot!r}")
+            raise FormatError(path, f"feet[{label!r}] must be 'right' or 'left', got {foot!r}")
         plates.append(
             ForcePlate(
-                name=f"{prefix}ground_force",
+                name=f"{key[0]}ground_force" + (f"_{key[1][:-1]}" if key[1] else ""),
                 time_s=time,
                 force_n=force,
                 cop_m=cop,
@@ -208,3 +237,71 @@ def read_grf_mot(
             )
         )
     return tuple(plates)
+
+
+def _column_name(key: tuple[str, str], kind: str, axis: str) -> str:
+    """The name a missing column of set ``key`` = (prefix, side) has, in the set's own naming."""
+    prefix, side = key
+    if kind == "torque_":
+        return f"{prefix}ground_torque_{side}{axis}"
+    return f"{prefix}ground_force_{side}{kind[-1]}{axis}"
+
+
+def _default_feet(path: Path, keys: Iterable[tuple[str, str]]) -> dict[str, str]:
+    """Feet of each set: from an ExternalLoads file beside ``path``, else the sides, else the default."""
+    keys = list(keys)
+    loads = external_loads_beside(path)
+    if loads:
+        return {p + s: loads[f"{p}ground_force_{s}v"] for p, s in keys if f"{p}ground_force_{s}v" in loads}
+    sided = {p + s: _SIDE_FEET[s] for p, s in keys if s in _SIDE_FEET}
+    return sided or dict(DEFAULT_GRF_FEET)
+
+
+def read_external_loads(path: str | os.PathLike[str]) -> tuple[str, dict[str, str]]:
+    """The data file an OpenSim ExternalLoads ``.xml`` names and the foot of each force set.
+
+    Each ``<ExternalForce>`` names the columns it reads (``force_identifier``, e.g.
+    ``ground_force_v`` or ``ground_force_r_v``) and the body it acts on (``applied_to_body``);
+    a body of an OpenSim leg ends in ``_r`` or ``_l`` (``calcn_r``, ``toes_l``).
+
+    Returns:
+        (the ``datafile`` text, ``{force_identifier: "right" | "left"}``).
+
+    Raises:
+        FormatError: not XML, no ``ExternalLoads`` element, or a force on a body with no side.
+    """
+    path = Path(path)
+    try:
+        root = ElementTree.fromstring(read_text(path))
+    except ElementTree.ParseError as exc:
+        raise FormatError(path, f"not XML: {exc}") from exc
+    loads = root if root.tag == "ExternalLoads" else root.find(".//ExternalLoads")
+    if loads is None:
+        raise FormatError(path, "no <ExternalLoads> element: not an OpenSim external-loads file")
+    feet: dict[str, str] = {}
+    for force in loads.iter("ExternalForce"):
+        ident = (force.findtext("force_identifier") or "").strip()
+        body = (force.findtext("applied_to_body") or "").strip()
+        side = re.search(r"_(r|l)$", body)
+        if not side:
+            raise FormatError(
+                path,
+                f"ExternalForce {force.get('name', '?')!r} acts on body {body!r}, which names no side "
+                "(expected a body ending in _r or _l such as calcn_r)",
+            )
+        feet[ident] = "right" if side[1] == "r" else "left"
+    return (loads.findtext("datafile") or "").strip(), feet
+
+
+def external_loads_beside(path: str | os.PathLike[str]) -> dict[str, str]:
+    """``{force_identifier: foot}`` of an ExternalLoads ``.xml`` in the folder of ``path`` whose
+    ``datafile`` is that file, or ``{}`` when there is none (other ``.xml`` files are skipped)."""
+    path = Path(path)
+    for candidate in sorted(path.parent.glob("*.xml")):
+        try:
+            datafile, feet = read_external_loads(candidate)
+        except FormatError:
+            continue
+        if PureWindowsPath(datafile).name == path.name:
+            return feet
+    return {}
