@@ -210,3 +210,71 @@ def write_walk_c3d(
         analog_units=analog_units,
         plates=plates,
     )
+
+
+def write_points_c3d(
+    path: Path,
+    labels: list[str],
+    points_mm: np.ndarray,
+    *,
+    descriptions: list[str] | None = None,
+    events: tuple[tuple[str, str, float], ...] = (),
+    flat_event_times: bool = False,
+    first_frame: int = 1,
+    plate_channels: int | None = None,
+) -> Path:
+    """A C3D of (T, n, 3) ``points_mm`` [mm] at :data:`RATE_HZ`, NaN written as unseen.
+
+    Args:
+        descriptions: ``POINT:DESCRIPTIONS``, one a label.
+        events: (label, context, time [s]) written to the EVENT group.
+        flat_event_times: store ``EVENT:TIMES`` as one flat vector (minutes, seconds, minutes,
+            ...), as some writers do, instead of the (2, N) array.
+        first_frame: 1-based number of the first frame.
+        plate_channels: write one type-2 force platform whose CHANNEL parameter points at
+            channels 1-6 but only this many analog channels, so ezc3d cannot build it.
+    """
+    ezc3d = pytest.importorskip("ezc3d", reason="writing C3D fixtures needs ezc3d")
+    n_frames = points_mm.shape[0]
+    c3d = ezc3d.c3d()
+    params = c3d["parameters"]
+    params["POINT"]["RATE"]["value"] = np.array([RATE_HZ])
+    params["POINT"]["LABELS"]["value"] = list(labels)
+    params["POINT"]["UNITS"]["value"] = ["mm"]
+    if descriptions is not None:
+        params["POINT"]["DESCRIPTIONS"]["value"] = list(descriptions)
+    data = np.ones((4, len(labels), n_frames))
+    data[:3] = np.nan_to_num(points_mm, nan=0.0).transpose(2, 1, 0)
+    residuals = np.where(np.isnan(points_mm).any(axis=2), -1.0, 0.0).T[None]
+    c3d["data"]["points"] = data
+    c3d["data"]["meta_points"] = {"residuals": residuals}
+    c3d["header"]["points"]["first_frame"] = first_frame - 1
+    if plate_channels is not None:
+        params["ANALOG"]["RATE"]["value"] = np.array([RATE_HZ])
+        params["ANALOG"]["LABELS"]["value"] = [f"F{k + 1}" for k in range(plate_channels)]
+        params["ANALOG"]["SCALE"]["value"] = np.ones(plate_channels)
+        params["ANALOG"]["OFFSET"]["value"] = np.zeros(plate_channels)
+        params["ANALOG"]["UNITS"]["value"] = ["N"] * plate_channels
+        c3d["data"]["analogs"] = np.zeros((1, plate_channels, n_frames))
+        platform = params["FORCE_PLATFORM"]
+        platform["USED"]["value"] = np.array([1])
+        platform["TYPE"]["value"] = np.array([2])
+        platform["ZERO"]["value"] = np.array([0, 0])
+        platform["CHANNEL"]["value"] = np.arange(1, 7).reshape(6, 1)
+        platform["CORNERS"]["value"] = 1000.0 * np.array(CORNERS_M[:1]).transpose(2, 1, 0)
+        platform["ORIGIN"]["value"] = np.zeros((3, 1))
+    for label, context, time_s in events:
+        c3d.add_event([0.0, time_s], context, label)
+    if events and flat_event_times:
+        times = params["EVENT"]["TIMES"]["value"]
+        params["EVENT"]["TIMES"]["value"] = np.asarray(times, dtype=float).T.ravel()
+    c3d.write(str(path))
+    return path
+
+
+def walking_points_mm(n_markers: int, n_frames: int = N_FRAMES) -> np.ndarray:
+    """(T, n, 3) markers [mm] 0.1 m apart at hip to foot height, walking forward at 1.2 m/s."""
+    t = np.arange(n_frames) / RATE_HZ
+    base = np.stack([np.zeros(n_markers), 100.0 * np.arange(n_markers), np.linspace(950, 50, n_markers)], 1)
+    sway = np.stack([1200.0 * t, 0 * t, 10.0 * np.sin(2 * np.pi * t)], axis=1)
+    return base[None] + sway[:, None, :]

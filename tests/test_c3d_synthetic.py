@@ -152,10 +152,22 @@ def test_layout_check_accepts_the_written_file(walk: WrittenC3D) -> None:
     check_layout(walk.path)  # raises on a broken file
 
 
-def test_duplicate_labels_are_a_format_error(tmp_path) -> None:
+def test_duplicate_labels_holding_different_samples_are_a_format_error(tmp_path) -> None:
+    # copies without samples or agreeing ones are resolved (tests/test_c3d_quirks.py); two
+    # different trajectories under one label cannot be
     path = write_walk_c3d(tmp_path / "dup.c3d", rename={"RPSI": "LPSI"}).path
-    with pytest.raises(FormatError, match=r"dup\.c3d: duplicate point labels LPSI in POINT:LABELS"):
+    with pytest.raises(
+        FormatError,
+        match=r"dup\.c3d: duplicate point labels LPSI in POINT:LABELS: LPSI \(points 3, 4\) hold different samples",
+    ):
         read_c3d(path)
+
+
+def test_a_duplicate_label_without_samples_is_dropped(tmp_path) -> None:
+    written = write_walk_c3d(tmp_path / "dup.c3d", rename={"RTOE": "RHEE"})  # RTOE is never seen
+    rec = read_c3d(written.path)
+    assert rec.point_names == written.point_names[:-1]
+    assert rec.metadata["duplicate_labels"] == ("RHEE: kept point 6, dropped 1 without samples",)
 
 
 def test_a_truncated_file_names_the_frames_it_lost(walk: WrittenC3D, tmp_path) -> None:

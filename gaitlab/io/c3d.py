@@ -228,7 +228,8 @@ def _events(c3d: dict) -> tuple[list[Event], list[tuple[str, str, float]]]:
     else:
         head = c3d["header"]["events"]
         pairs = [(lab, t) for lab, t in zip(head["events_label"], head["events_time"]) if lab.strip()]
-        labels, seconds, contexts = [p[0] for p in pairs], [p[1] for p in pairs], [""] * len(pairs)
+        labels, contexts = [p[0] for p in pairs], [""] * len(pairs)
+        seconds = np.array([p[1] for p in pairs], dtype=float)
     events, other = [], []
     for label, context, time in zip(labels, contexts, seconds):
         mapped = _event(label, context)
@@ -433,8 +434,8 @@ def read_c3d(
         raise FormatError.wrap(path, exc) from exc
     points_m = np.stack([merged(raw, m) for m in markers], axis=1) if markers else raw[:, keep]
     points_m = points_m * factors[None, :, None]
+    check_motion(path, points_m, names)  # garbage first: its span says nothing of the unit
     check_length_units(points_m, unit, str(path))
-    check_motion(path, points_m, names)
 
     first = int(header["first_frame"])  # 0-based in ezc3d
     time = (first + np.arange(n_frames)) / rate
