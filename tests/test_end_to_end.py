@@ -94,13 +94,15 @@ def test_trial_runs_end_to_end(trials: dict[str, pipeline.Trial], name: str, tmp
             assert np.isfinite(kin.angles_rad[start : end + 1]).all(), f"{name} {side}: angles not finite"
             for mode, result in results.items():
                 torque = result.torques_nm[start : end + 1]
+                if "plate_covered" in result.metadata:  # stances on no plate are NaN on purpose
+                    torque = torque[np.asarray(result.metadata["plate_covered"])[start : end + 1]]
                 assert np.isfinite(torque).all(), f"{name} {side}: {mode} torques not finite"
             knee = float(np.degrees(kin.angle(f"knee_{s}")[start : end + 1].max()))
             if case.knee_deg[k] is not None:
                 low, high = case.knee_deg[k]
                 assert low <= knee <= high, f"{name} {side}: peak knee flexion {knee:.1f}°"
             if "grf" in results and case.ankle_nm_kg[k] is not None:
-                ankle = float(results["grf"].per_kg()[start : end + 1, 3 if s == "r" else 6].min())
+                ankle = float(np.nanmin(results["grf"].per_kg()[start : end + 1, 3 if s == "r" else 6]))
                 low, high = case.ankle_nm_kg[k]
                 assert low <= ankle <= high, f"{name} {side}: ankle plantarflexor peak {ankle:.2f} N·m/kg"
     last = results[modes[0]]

@@ -43,6 +43,7 @@ __all__ = [
     "inverse_dynamics_grf",
     "inverse_dynamics_study",
     "personalised_body",
+    "plate_coverage",
     "plate_forces_at",
 ]
 
@@ -203,6 +204,11 @@ def inverse_dynamics_grf(
             else to the foot whose ankle is nearest its centre of pressure while loaded.
         smoothing: applied to the kinematics before differentiation.
         grf_cutoff_hz: optional low-pass of the plate signals [Hz] (default none).
+
+    Stance phases whose stance foot stands on no plate (:func:`plate_coverage`) get NaN
+    torques in every joint, never the near-zero torques of a leg without its ground reaction;
+    ``metadata["plate_covered"]`` is the (T,) boolean flag and ``metadata["uncovered_frames"]``
+    their count.
     """
     if not plates:
         raise ModeError("force-plate mode needs at least one force plate; use mode 'study' without plates")
@@ -241,6 +247,9 @@ def inverse_dynamics_grf(
         tau[k] = pin.rnea(model.model, model.data, qm[k], vm[k], am[k], external_forces(model, forces))
     public = model.to_public(tau)
     torques = np.column_stack([ground, public[:, 3:]])
+    covered = plate_coverage(motion.stance, per_foot)
+    torques[~covered] = np.nan
+    covered.setflags(write=False)
     return MeasuredInverseDynamics(
         time,
         motion.stance,
@@ -254,8 +263,32 @@ def inverse_dynamics_grf(
             "plates": [p.name for p in plates],
             "plate_feet": [s for s, *_ in per_foot],
             "personalised": personalise,
+            "plate_covered": covered,
+            "uncovered_frames": int((~covered).sum()),
         },
     )
+
+
+def plate_coverage(
+    stance: np.ndarray, per_foot: Sequence[tuple[str, np.ndarray, np.ndarray, np.ndarray]]
+) -> np.ndarray:
+    """(T,) True in the stance phases whose stance foot stands on a plate.
+
+    A stance phase (a run of frames with the same stance foot) is covered when the plates
+    assigned to that foot carry more than :data:`LOADED_N` in at least half its frames; the
+    force rises over a few frames after heel strike, so a per-frame test would flag the first
+    frames of every covered stance.
+    """
+    stance = np.asarray(stance)
+    loaded = {s: np.zeros(stance.size, dtype=bool) for s in ("r", "l")}
+    for side, force, _, _ in per_foot:
+        loaded[side] |= force[:, 2] > LOADED_N
+    covered = np.zeros(stance.size, dtype=bool)
+    change = np.flatnonzero(stance[1:] != stance[:-1]) + 1
+    for first, stop in zip(np.r_[0, change], np.r_[change, stance.size]):
+        foot = str(stance[first])[0]
+        covered[first:stop] = loaded[foot][first:stop].mean() >= 0.5
+    return covered
 
 
 def inverse_dynamics_study(
