@@ -9,6 +9,9 @@ extension      reader
                or :func:`gaitlab.io.video.read_video_csv` (header ``frame, <name>_u, ...``;
                needs ``fps=`` and ``metres_per_pixel=``)
 ``.txt``       :func:`gaitlab.io.video.read_winter_table` (Winter's Table A.1)
+``.tdf``       :func:`gaitlab.io.tdf.read_tdf` (BTS; markers and Force3D plates)
+``.mdf``       :func:`gaitlab.io.mdf.read_mdf` (Codamotion; markers, Kistler plates, events)
+``.trb``       :func:`gaitlab.io.trb.read_trb` (Motion Analysis binary markers)
 =============  ==============================================================
 
 Force files hold no points; ``forces=`` attaches their plates to a marker recording:
@@ -23,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from gaitlab.errors import FormatError
+from gaitlab.io import mdf, tdf, trb
 from gaitlab.io.c3d import read_c3d
 from gaitlab.io.forces import read_forces
 from gaitlab.io.opensim import read_grf_mot
@@ -34,7 +38,8 @@ from gaitlab.io.video import read_video_csv, read_winter_table
 
 __all__ = ["read_force_plates", "read_recording"]
 
-_POINT_EXTENSIONS = (".c3d", ".csv", ".trc", ".txt")
+_POINT_EXTENSIONS = (".c3d", ".csv", ".trc", ".txt", ".mdf", ".tdf", ".trb")
+_BINARY_READERS = {".mdf": mdf.read_mdf, ".tdf": tdf.read_tdf, ".trb": trb.read_trb}
 _FORCE_EXTENSIONS = (".forces", ".mot")
 
 
@@ -70,7 +75,8 @@ def read_recording(
     """Read any supported recording; keyword arguments go to the reader.
 
     Args:
-        path: a ``.c3d``, ``.trc``, ``.csv`` or Winter ``.txt`` file.
+        path: a ``.c3d``, ``.trc``, ``.csv``, Winter ``.txt``, BTS ``.tdf``, Codamotion ``.mdf``
+            or Motion Analysis ``.trb`` file.
         forces: optional ``.forces``/``.mot`` file whose plates replace the recording's.
         **kwargs: passed to the reader (``units=``, ``fps=``, ``metres_per_pixel=``, ...).
 
@@ -86,6 +92,8 @@ def read_recording(
         recording = read_trc(path, **kwargs)
     elif ext == ".txt":
         recording = read_winter_table(path, **kwargs)
+    elif ext in _BINARY_READERS:
+        recording = _BINARY_READERS[ext](path, **kwargs)
     elif ext == ".csv":
         if _csv_kind(path) == "frame":
             if "fps" not in kwargs or "metres_per_pixel" not in kwargs:
