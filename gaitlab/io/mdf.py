@@ -279,6 +279,8 @@ def read_mdf(path: str | os.PathLike[str]) -> Recording:
     plates, unread = _plates(path, data, n_force // 8) if n_force else ((), ())
     metadata: dict[str, object] = {
         "units": "mm",
+        "units_source": "file",
+        "rate_hz": rate,
         "format": f"Codamotion MDF version {version}",
         "comment": _text(data, _COMMENT, 0),
         "empty_markers": tuple(n for n, s in zip(names, seen) if not s),

@@ -245,6 +245,8 @@ def read_tdf(path: str | os.PathLike[str]) -> Recording:
         force_plates=plates,
         metadata={
             "units": "m",
+            "units_source": "file",
+            "rate_hz": rate,
             "format": "BTS TDF",
             "start_time_s": start,
             "empty_markers": tuple(n for n, s in zip(names, seen) if not s),

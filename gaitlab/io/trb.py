@@ -176,6 +176,8 @@ def read_trb(path: str | os.PathLike[str]) -> Recording:
         points_m=points[:, seen],
         metadata={
             "units": "mm",
+            "units_source": "file",
+            "rate_hz": rate,
             "format": "Motion Analysis TRB",
             "first_time_s": first_time,
             "empty_markers": tuple(n for n, s in zip(names, seen) if not s),
