@@ -13,6 +13,7 @@ the truth the reader's output is compared with.
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -278,3 +279,29 @@ def walking_points_mm(n_markers: int, n_frames: int = N_FRAMES) -> np.ndarray:
     base = np.stack([np.zeros(n_markers), 100.0 * np.arange(n_markers), np.linspace(950, 50, n_markers)], 1)
     sway = np.stack([1200.0 * t, 0 * t, 10.0 * np.sin(2 * np.pi * t)], axis=1)
     return base[None] + sway[:, None, :]
+
+
+def patch_int_parameter(path: Path, group: str, name: str, value: int) -> Path:
+    """Overwrite the first element of the int16 parameter ``group:name`` in place (same length)."""
+    data = bytearray(path.read_bytes())
+    pos = (data[0] - 1) * 512 + 4
+    ids: dict[str, int] = {}
+    while True:
+        n_name, gid = (
+            abs(struct.unpack("b", data[pos : pos + 1])[0]),
+            struct.unpack("b", data[pos + 1 : pos + 2])[0],
+        )
+        label = data[pos + 2 : pos + 2 + n_name].decode()
+        offset = struct.unpack("<h", data[pos + 2 + n_name : pos + 4 + n_name])[0]
+        if gid < 0:
+            ids[label] = -gid
+        elif label == name and ids.get(group) == gid:
+            body = pos + 4 + n_name
+            assert data[body] == 2, f"{group}:{name} is not int16"
+            at = body + 2 + data[body + 1]
+            data[at : at + 2] = struct.pack("<h", value)
+            path.write_bytes(bytes(data))
+            return path
+        if offset == 0:
+            raise KeyError(f"{group}:{name}")
+        pos += 2 + n_name + offset

@@ -17,7 +17,7 @@ import pytest
 from gaitlab.errors import FormatError, FormatWarning
 from gaitlab.io import read_c3d
 from gaitlab.io.c3d_layout import check_layout
-from tests._c3d_files import N_FRAMES, walking_points_mm, write_points_c3d
+from tests._c3d_files import N_FRAMES, patch_int_parameter, walking_points_mm, write_points_c3d
 
 pytest.importorskip("ezc3d", reason="the C3D reader needs ezc3d")
 
@@ -132,14 +132,30 @@ def test_a_parameter_section_declaring_more_blocks_than_it_fills(tmp_path) -> No
         check_layout(path)
 
 
-def test_a_header_disagreeing_with_the_analog_parameters_is_an_error(tmp_path) -> None:
+def test_points_are_read_with_the_headers_frame_size_when_the_analog_group_disagrees(tmp_path) -> None:
+    points = walking_points_mm(3)
+    path = write_points_c3d(tmp_path / "h.c3d", ["A", "B", "C"], points, plate_channels=6)
+    patch_int_parameter(path, "ANALOG", "USED", 0)  # as BTS writes: ezc3d then reads frames misaligned
+    patch_int_parameter(path, "FORCE_PLATFORM", "USED", 0)
+    with pytest.warns(
+        FormatWarning,
+        match=r"h\.c3d: header word 3 declares 6 analog values a frame but the ANALOG parameters "
+        r"give 0 \(USED 0\): points read with the header's frame size",
+    ):
+        rec = read_c3d(path)
+    np.testing.assert_allclose(rec.points_m, points / 1000.0, rtol=1e-6)
+    assert rec.force_plates == () and rec.metadata["analogs"] == {}
+
+
+def test_a_header_matching_neither_layout_is_an_error(tmp_path) -> None:
     path = write_points_c3d(tmp_path / "h.c3d", ["A", "B"], walking_points_mm(2))
     raw = bytearray(path.read_bytes())
-    raw[4:6] = struct.pack("<H", 6)  # 6 analog values a frame, the ANALOG group says none
+    raw[4:6] = struct.pack("<H", 6)  # 6 analog values a frame: the file is too short for them
     path.write_bytes(bytes(raw))
     with pytest.raises(
         FormatError,
-        match=r"h\.c3d: header word 3 declares 6 analog values a frame but the ANALOG parameters give 0",
+        match=r"h\.c3d: header word 3 declares 6 analog values a frame but the ANALOG parameters "
+        r"give 0 \(USED 0\): ezc3d reads the frames misaligned",
     ):
         read_c3d(path)
 
@@ -162,8 +178,13 @@ def test_equal_coordinates_are_an_error(tmp_path) -> None:
 
 # --- the corpus ----------------------------------------------------------------------------
 
-#: Files ezc3d reads misaligned: the header's frame size disagrees with the ANALOG group.
-_MISALIGNED = {"T17_bts_dynamic.c3d": 6, "T24_elite_561xxa01.c3d": 18}
+#: BTS files: their header's frame size disagrees with the ANALOG group (read by the header),
+#: and the second block of points repeats labels of the first at a constant 15 or 45 mm offset
+#: (derived points, not described): duplicates holding different samples.
+_DUPLICATES = {
+    "T17_bts_dynamic.c3d": "r asis, r met, l asis, l met, sacrum",
+    "T24_elite_561xxa01.c3d": "r should, r asis, r met, l should, l asis, l met, c7, sacrum",
+}
 
 
 def _corpus(data_dir):
@@ -175,11 +196,10 @@ def _corpus(data_dir):
 
 def test_every_corpus_c3d_reads_or_names_its_problem(data_dir) -> None:
     for path in _corpus(data_dir):
-        if path.name in _MISALIGNED:
-            with pytest.raises(
-                FormatError, match=rf"header word 3 declares {_MISALIGNED[path.name]} analog values"
-            ):
-                read_c3d(path)
+        if path.name in _DUPLICATES:
+            with pytest.warns(FormatWarning, match="points read with the header's frame size"):
+                with pytest.raises(FormatError, match=rf"duplicate point labels {_DUPLICATES[path.name]} in"):
+                    read_c3d(path)
             continue
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", FormatWarning)

@@ -35,6 +35,7 @@ import numpy as np
 
 from gaitlab.errors import FormatError, FormatWarning, UnitsError
 from gaitlab.io.c3d_layout import check_layout as _check_layout
+from gaitlab.io.c3d_layout import read_points_by_header
 from gaitlab.io.c3d_points import check_motion, choose_markers, merged
 from gaitlab.io.forces import cop_and_free_moment
 from gaitlab.io.recording import Event, ForcePlate, Recording
@@ -136,14 +137,28 @@ def _checked(path: Path, c3d: dict, declared: int | None, analog_values: int) ->
         )
     analogs = c3d["data"]["analogs"]
     read_values = analogs.shape[1] * analogs.shape[2] // n_read if n_read else analog_values
-    if read_values != analog_values and c3d["header"]["points"]["size"] > 0:
+    n_points = c3d["header"]["points"]["size"]
+    if read_values != analog_values and n_points > 0:
         # ezc3d sizes a frame from the ANALOG parameters; the data follow the header
-        raise FormatError(
-            path,
+        problem = (
             f"header word 3 declares {analog_values} analog values a frame but the ANALOG "
-            f"parameters give {read_values} (USED {analogs.shape[1]}): the frames would be read "
-            "misaligned and the markers would be garbage",
+            f"parameters give {read_values} (USED {analogs.shape[1]})"
         )
+        points = read_points_by_header(path, n_points, n_read)
+        if points is None:
+            raise FormatError(path, f"{problem}: ezc3d reads the frames misaligned")
+        warnings.warn(
+            FormatWarning(
+                path,
+                f"{problem}: points read with the header's frame size, which the file length "
+                "agrees with; analog channels and force plates skipped",
+            ),
+            stacklevel=4,
+        )
+        c3d["data"]["points"] = points[:3]
+        c3d["data"]["meta_points"]["residuals"] = np.where(points[3:] < 0, -1.0, 0.0)
+        c3d["data"]["analogs"] = np.zeros((1, 0, 0))
+        c3d["data"]["platform"] = []
     return c3d
 
 

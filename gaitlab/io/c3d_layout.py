@@ -5,6 +5,8 @@ buffers and crashes the process, or loops for minutes. :func:`check_layout` walk
 records in pure Python first and raises :class:`~gaitlab.errors.FormatError` naming the byte
 at which the structure stops making sense, so a bad file is an error message and never a
 crash. It checks structure only (what ezc3d would follow blindly), not values.
+:func:`read_points_by_header` reads the point block with the frame size the header declares,
+for files whose ANALOG parameters disagree with it (ezc3d would read every frame misaligned).
 
 The layout (C3D file format, c3d.org): a 512-byte header block whose first byte is the block
 number of the parameter section and whose second is 0x50; the parameter section starts with
@@ -21,9 +23,11 @@ from __future__ import annotations
 import struct
 from pathlib import Path
 
+import numpy as np
+
 from gaitlab.errors import FormatError
 
-__all__ = ["check_layout"]
+__all__ = ["check_layout", "read_points_by_header"]
 
 _BLOCK = 512
 _TYPES = {-1: 1, 1: 1, 2: 2, 4: 4}
@@ -114,3 +118,35 @@ def _check_records(path: Path, data: bytes, pos: int, end: int, endian: str) -> 
         if gid not in groups:
             raise FormatError(path, f"parameter record at byte {at}: group id {gid} names no group")
     return last
+
+
+def read_points_by_header(path: Path, n_points: int, n_frames: int) -> np.ndarray | None:
+    """(4, n, T) points x, y, z, residual read with the frame size the header declares.
+
+    For files whose ANALOG parameters disagree with header word 3 (analog values a frame):
+    ezc3d sizes each frame from the parameters and reads every frame misaligned. The header
+    sizes the frame ``n × 4`` point words plus word 3 analog words (C3D format, c3d.org: words
+    of 4 bytes in float files, negative header scale; 2 in integer files, scaled). Returns None
+    when the file's length does not match that layout either, or it uses DEC floats.
+    """
+    data = path.read_bytes()
+    processor = data[(data[0] - 1) * _BLOCK + 3]
+    if processor not in (84, 86):  # DEC floats are not IEEE
+        return None
+    endian = _PROCESSORS[processor]
+    analog_values, data_block = (
+        struct.unpack(endian + "H", data[4:6])[0],
+        struct.unpack(endian + "H", data[16:18])[0],
+    )
+    scale = struct.unpack(endian + "f", data[12:16])[0]
+    word = np.dtype(endian + ("f4" if scale < 0 else "i2"))
+    per_frame = 4 * n_points + analog_values
+    start = (data_block - 1) * _BLOCK
+    end = start + n_frames * per_frame * word.itemsize
+    if data_block < 2 or not end <= len(data) < end + _BLOCK:  # the last block is padded
+        return None
+    frames = np.frombuffer(data, word, n_frames * per_frame, start).reshape(n_frames, per_frame)
+    points = frames[:, : 4 * n_points].reshape(n_frames, n_points, 4).astype(float)
+    if scale > 0:
+        points[..., :3] *= scale
+    return points.transpose(2, 1, 0)
