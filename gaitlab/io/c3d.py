@@ -14,7 +14,9 @@ What is read:
   of the file (force on the plate or on the body) is detected, baseline-zeroed over
   ``FORCE_PLATFORM:ZERO`` frames when the file asks for it.
 * **Events** of the EVENT group (``Foot Strike``/``Foot Off`` with contexts ``Right``/``Left``,
-  or compact labels such as ``RHS``, ``LTO``, ``RIC``), else of the file header.
+  or compact labels such as ``RHS``, ``LTO``, ``RIC``), else of the file header; ``EVENT:TIMES``
+  as (2, N) or flat, events outside the trial dropped with a warning.
+* Duplicate labels, unlabelled ``*N`` points and motionless decodes: :mod:`gaitlab.io.c3d_points`.
 * **Subject** mass and height from ``PROCESSING:Bodymass``/``Height`` (Vicon) or
   ``SUBJECT:WEIGHT``/``HEIGHT``, and the **analog** channels.
 
@@ -413,9 +415,15 @@ def read_c3d(
         ``other_events``, ``manufacturer``, and the analogs.
 
     Raises:
-        FormatError: ezc3d cannot read the file, it is truncated, empty, not a C3D file, or its
-            parameter records are inconsistent (the message names the byte).
+        FormatError: ezc3d cannot read the file, it is truncated, empty, not a C3D file, its
+            parameter records are inconsistent (the message names the byte), two copies of a
+            label hold different samples, or the points decode to no motion
+            (:mod:`gaitlab.io.c3d_points`).
         UnitsError: ``POINT:UNITS`` does not fit the size of the marker cloud.
+
+    Warns:
+        FormatWarning: the force platforms cannot be built (they are skipped), events fall
+            outside the trial (dropped), or the frames were read by the header's frame size.
     """
     path = Path(path)
     c3d = _open(path, force_plates, check_layout)
