@@ -233,6 +233,32 @@ def test_missing_file(tmp_path: Path, ext: str) -> None:
         READERS[ext](tmp_path / f"absent{ext}")
 
 
+def test_tdf_without_markers_names_the_blocks_it_has(tmp_path: Path) -> None:
+    path = tmp_path / "plates_only.tdf"
+    points, names = _walker()
+    write_tdf(path, points / 1000.0, names, RATE_HZ, None)
+    raw = bytearray(path.read_bytes())
+    raw[64:68] = struct.pack("<I", 9)  # the Data3D entry now claims to be platform data
+    path.write_bytes(bytes(raw))
+    with pytest.raises(
+        FormatError, match=r"plates_only\.tdf: no Data3D \(marker\) block, type 5; .* types 9"
+    ):
+        read_tdf(path)
+
+
+def test_mdf_amti_plate_is_reported_not_guessed(tmp_path: Path) -> None:
+    path = tmp_path / "amti.mdf"
+    WRITERS[".mdf"](path)
+    raw = path.read_bytes()
+    flags = struct.pack("<2H", 1 << 12 | 2 << 8 | 32, 1)  # variable 32 (plate flags), one plate
+    head_end = 8 + 4 * struct.unpack_from("<H", raw, 6)[0]
+    patched = raw[:6] + struct.pack("<H", struct.unpack_from("<H", raw, 6)[0] + 1) + raw[8:head_end]
+    patched += flags + raw[head_end:] + struct.pack("<HH", 1, 7 << 8)  # plate id 7: AMTI BP2416
+    path.write_bytes(patched)
+    rec = read_mdf(path)
+    assert rec.force_plates == () and "not a Kistler plate" in rec.metadata["unread_plates"][0]
+
+
 _SEEDS: dict[str, bytes] = {}
 
 
