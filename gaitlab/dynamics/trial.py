@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -19,12 +20,14 @@ from gaitlab.body.anthropometry import Body, build_body
 from gaitlab.dynamics.differentiate import Smoothing
 from gaitlab.dynamics.measured import MeasuredInverseDynamics, inverse_dynamics_grf, inverse_dynamics_study
 from gaitlab.errors import AnthropometryError, ModeError
-from gaitlab.io.read import read_recording
+from gaitlab.io.opensim import OpenSimTable, read_opensim_table
+from gaitlab.io.read import read_force_plates, read_recording
 from gaitlab.io.recording import Recording
 from gaitlab.kinematics import SagittalKinematics, read_mapping, sagittal_kinematics
 from gaitlab.kinematics.axes import align
 from gaitlab.kinematics.gaps import GapReport, fill_gaps
 from gaitlab.kinematics.landmarks import resolve_marker_set
+from gaitlab.kinematics.opensim_ik import ik_kinematics, is_ik_table
 from gaitlab.kinematics.turns import cut_to_straight
 
 __all__ = ["MEASURED_SMOOTHING", "Trial", "load_trial", "subject_body", "trial_inverse_dynamics"]
@@ -71,6 +74,10 @@ def load_trial(
 ) -> Trial:
     """Read a marker file (``.c3d``, ``.trc``, positions ``.csv``) and compute its kinematics.
 
+    An OpenSim IK result (``.mot``/``.sto`` with ``hip_flexion_r``, ``knee_angle_r``, ...) is
+    read as kinematics directly (:mod:`gaitlab.kinematics.opensim_ik`); the marker options do
+    not apply to it.
+
     Args:
         path: the walking trial.
         forces: a separate force file (``.mot``, ``.forces``) for it.
@@ -85,6 +92,10 @@ def load_trial(
             (``{"R_heel": "RCAL", "R_toe": ["RMT1", "RMT5"]}``; roles in ``docs/kinematics.md``);
             it takes precedence over the roles found from the labels.
     """
+    if Path(path).suffix.lower() in (".mot", ".sto"):
+        table = read_opensim_table(path)
+        if is_ik_table(table.columns):
+            return _ik_trial(table, forces)
     raw = read_recording(path, forces=forces, **reader_kwargs)
     mapping = read_mapping(markers) if isinstance(markers, (str, os.PathLike)) else markers
     marker_set = resolve_marker_set(raw, mapping)
@@ -104,6 +115,23 @@ def load_trial(
         )
     kinematics = sagittal_kinematics(recording, marker_set, static_rec)
     return Trial(recording, static_rec, kinematics, report)
+
+
+def _ik_trial(table: OpenSimTable, forces: str | os.PathLike[str] | None) -> Trial:
+    """An OpenSim IK table as a trial: kinematics from its coordinates, plates turned into the
+    same world axes (OpenSim's +y up, the pelvis's walking direction forward)."""
+    kinematics = ik_kinematics(table)
+    plates = read_force_plates(forces) if forces is not None else ()
+    lab = Recording(
+        source=table.source,
+        time_s=table.time_s,
+        point_names=(),
+        points_m=np.zeros((table.data.shape[0], 0, 3)),
+        force_plates=plates,
+        metadata={"ik_table": True},
+    )
+    recording = align(lab, vertical="+y", forward=kinematics.metadata["forward_lab"]) if plates else lab
+    return Trial(recording, None, kinematics, GapReport(table.source, 0, n_frames=table.data.shape[0]))
 
 
 def subject_body(

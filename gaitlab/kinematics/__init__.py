@@ -30,6 +30,7 @@ from gaitlab.kinematics.functional import (
 from gaitlab.kinematics.joint_centres import JointCentres, harrington_hip_centres, joint_centres
 from gaitlab.kinematics.landmarks import Landmarks, normalise_label, read_mapping, resolve_landmarks
 from gaitlab.kinematics.markersets import MARKER_SETS, MarkerSet, detect_marker_set
+from gaitlab.kinematics.opensim_ik import ik_kinematics, is_ik_table
 from gaitlab.kinematics.result import SagittalKinematics
 from gaitlab.kinematics.sagittal import sagittal_kinematics
 from gaitlab.kinematics.symmetry import half_stride_shift, one_sided_kinematics
@@ -54,6 +55,8 @@ __all__ = [
     "gait_cycles",
     "half_stride_shift",
     "harrington_hip_centres",
+    "ik_kinematics",
+    "is_ik_table",
     "joint_centres",
     "kinematic_events",
     "normalise_label",
