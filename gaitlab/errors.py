@@ -140,8 +140,8 @@ class MarkerNotFound(GaitlabError, KeyError):
 
 
 class LandmarksNotFound(MarkerNotFound):
-    """No known marker set matches and the labels give no foot (forefoot with heel or ankle):
-    names the roles still missing, the closest labels for each, and how to map them."""
+    """No known marker set matches and the labels give no pelvis or no foot: names the roles
+    still missing, the closest labels for each, and how to map them."""
 
     def __init__(
         self,
@@ -158,7 +158,9 @@ class LandmarksNotFound(MarkerNotFound):
         found = "; ".join(f"{r} (closest: {', '.join(c) or 'none'})" for r, c in self.closest.items())
         KeyError.__init__(
             self,
-            f"{where}no known marker set matches and no label names a foot (forefoot with heel or ankle); "
+            f"{where}no known marker set matches and the labels name too few landmarks for sagittal "
+            "angles (a pelvis: both ASIS, a hip centre or a pelvis cluster; a foot: a forefoot with a "
+            f"heel or ankle); "
             f"missing roles {found}. Map them in a TOML file, one line per role, such as "
             'R_heel = "RCAL" or R_toe = ["RMT1", "RMT5"], and pass it with --markers MAP.toml '
             "(markers= in load_trial; `gaitlab markers FILE` shows what resolves); "

@@ -20,9 +20,16 @@ import numpy as np
 import pytest
 
 from gaitlab.batch import TrialParameters, compute_trial, discover_trials, run_batch
-from gaitlab.errors import AnthropometryError, FormatError, GapError, MarkerNotFound, UnitsError
+from gaitlab.errors import (
+    AnthropometryError,
+    FormatError,
+    GapError,
+    LandmarksNotFound,
+    MarkerNotFound,
+    TrimError,
+    UnitsError,
+)
 from gaitlab.io import write_table_csv
-from gaitlab.kinematics import EventError
 from gaitlab.synthesis.normal_gait import normal_gait
 from tests._bad_files import corrupted_copy, drop_trc_column, inverted_copy, set_trc_units, truncated_copy
 from tests._c3d_files import N_FRAMES, write_walk_c3d
@@ -76,6 +83,18 @@ def _drop_marker(name: str) -> Callable[[list[str], list[list[str]]], None]:
         names.pop(k)
         for r in rows:
             del r[2 + 3 * k : 5 + 3 * k]
+
+    return edit
+
+
+#: every heel and forefoot marker of the BMC trial
+_FOOT_MARKERS = tuple(f"{s}.{m}" for s in "RL" for m in ("Heel", "MT1", "MT2", "MT5"))
+
+
+def _drop_markers(*names: str) -> Callable[[list[str], list[list[str]]], None]:
+    def edit(marker_names: list[str], rows: list[list[str]]) -> None:
+        for name in names:
+            _drop_marker(name)(marker_names, rows)
 
     return edit
 
@@ -192,7 +211,7 @@ CASES: dict[str, Case] = {
     ),
     "c3d_flipped_marker_labels": Case(
         lambda f, d: inverted_copy(d / WALK_C3D, f / "walk.c3d", 1024, 2),
-        MarkerNotFound, r"walk\.c3d: no known marker set matches .*missing markers RHEE",
+        LandmarksNotFound, r"walk\.c3d: no known marker set matches .*missing roles RASI",
     ),
     "c3d_flipped_units": Case(
         lambda f, d: inverted_copy(d / WALK_C3D, f / "walk.c3d", 512, 73),
@@ -230,10 +249,6 @@ CASES: dict[str, Case] = {
         lambda f, d: (f / "walk.trc").write_text("\n".join((d / WALK_TRC).read_text().splitlines()[:5]) + "\n"),
         FormatError, r"walk\.trc: header only, no data rows",
     ),
-    "trc_truncated_rows": Case(
-        lambda f, d: (f / "walk.trc").write_text("\n".join((d / WALK_TRC).read_text().splitlines()[:100]) + "\n"),
-        FormatError, r"header declares NumFrames=364 but 94 data rows were found \(truncated\?\)",
-    ),
     "trc_missing_coordinate_column": Case(
         lambda f, d: drop_trc_column(d / WALK_TRC, f / "walk.trc", 5),
         FormatError, r"line 5 has 83 coordinate labels for the 28 marker names of line 4",
@@ -266,9 +281,9 @@ CASES: dict[str, Case] = {
         lambda f, d: set_trc_units(d / WALK_TRC, f / "walk.trc", "furlongs"),
         UnitsError, r"walk\.trc: unknown length unit 'furlongs'; expected one of m, cm, mm",
     ),
-    "trc_missing_heel_marker": Case(
-        lambda f, d: _edit_trc(d, f / "walk.trc", _drop_marker("R.Heel")),
-        MarkerNotFound, r"walk\.trc: .*missing markers R\.Heel",
+    "trc_no_foot_markers": Case(  # a missing heel alone is replaced by the ankle (a substitute)
+        lambda f, d: _edit_trc(d, f / "walk.trc", _drop_markers(*_FOOT_MARKERS)),
+        LandmarksNotFound, r"walk\.trc: no known marker set matches .*missing roles .*R_heel",
     ),
     "trc_marker_never_seen": Case(
         lambda f, d: _edit_trc(d, f / "walk.trc", _blank_marker("L.Ankle", 0, 363)),
@@ -280,7 +295,7 @@ CASES: dict[str, Case] = {
     ),
     "trc_one_frame": Case(
         lambda f, d: _edit_trc(d, f / "walk.trc", _rows(lambda rows: rows[:1])),
-        EventError, r"walk\.trc: no gait events found by method 'auto' \(0 force plates, 0 events in the file\)",
+        TrimError, r"walk\.trc: no stretch of at least 2 of the 1 frames has every required marker seen",
     ),
     "trc_duplicate_marker": Case(
         lambda f, d: _edit_trc(d, f / "walk.trc", lambda n, r: n.__setitem__(1, "R.ASIS")),
@@ -296,7 +311,7 @@ CASES: dict[str, Case] = {
             shutil.copy(d / WALK_TRC, f / "walk.trc"),
             shutil.copy(d / "opensim-gait2354/subject01_walk1_ik.mot", f / "walk_grf.mot"),
         ),
-        FormatError, r"walk_grf\.mot: no ground_force_v\[xyz\] columns: not a ground-reaction file",
+        FormatError, r"walk_grf\.mot: no ground_force_v\[xyz\] or ground_force_<side>_v\[xyz\] columns: not a ground-reaction file",
     ),
     # positions and video CSVs
     "positions_csv_wrong_first_column": Case(

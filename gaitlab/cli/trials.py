@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -62,10 +62,17 @@ def cmd_angles(a: argparse.Namespace) -> int:
     print(
         f"{a.file.name}: {kin.n_frames} frames, marker set {kin.metadata.get('marker_set')}; events: {events}"
     )
-    if kin.flags:
-        print(f"  flags: {', '.join(kin.flags)}")
+    _report_intake(trial)
     print(f"wrote {a.output}" + (f" and {a.plot}" if a.plot else ""))
     return 0
+
+
+def _report_intake(trial: Any) -> None:
+    """What the intake did to the recording: gaps filled, frames trimmed, accuracy flags."""
+    if trial.gaps.filled or trial.gaps.kept is not None:
+        print("  " + trial.gaps.summary().replace("\n", "\n  "))
+    if trial.kinematics.flags:
+        print(f"  flags: {', '.join(trial.kinematics.flags)}")
 
 
 def add_id(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -131,16 +138,20 @@ def cmd_id(a: argparse.Namespace) -> int:
         f"{a.angles.name}: {kin.n_frames} frames at {trial.recording.rate_hz:.0f} Hz, "
         f"{len(kin.events)} gait events, mode {mode}, body {body.mass_kg:g} kg / {body.height_m:.2f} m"
     )
-    if trial.gaps.filled:
-        print(f"  {trial.gaps.summary()}")
-    if kin.flags:
-        print(f"  flags: {', '.join(kin.flags)}")
+    _report_intake(trial)
+    uncovered = int(result.metadata.get("uncovered_frames", 0)) if mode == "grf" else 0
+    if uncovered:
+        print(
+            f"  {uncovered} of {kin.n_frames} frames have the stance foot on no force plate: their "
+            "torques are NaN (plate_covered in the result)"
+        )
     print(_summary_measured(result.torques_nm, body.mass_kg))
     if mode == "grf":
-        rms = np.sqrt(np.mean(result.root_force_n**2, axis=0))
+        on = np.asarray(result.metadata.get("plate_covered", np.ones(kin.n_frames, bool)), bool)
+        rms = np.sqrt(np.mean(result.root_force_n[on] ** 2, axis=0))
         print(
             f"  residual force RMS {rms[0]:.1f} N (x), {rms[1]:.1f} N (z); moment RMS "
-            f"{np.sqrt(np.mean(result.root_moment_nm**2)):.1f} N·m"
+            f"{np.sqrt(np.mean(result.root_moment_nm[on] ** 2)):.1f} N·m (frames on a plate)"
         )
     print(f"wrote {a.output}" + (f" and {a.plot}" if a.plot else ""))
     return 0
@@ -148,8 +159,9 @@ def cmd_id(a: argparse.Namespace) -> int:
 
 def _summary_measured(torques: np.ndarray, mass_kg: float) -> str:
     lines = [f"{'joint':<11} {'min N·m/kg':>11} {'max N·m/kg':>11}"]
+    covered = np.isfinite(torques).all(axis=1)  # frames without a plate under the stance foot are NaN
     for k, name in enumerate(gaitlab.JOINTS):
-        lines.append(
-            f"{name:<11} {torques[:, k].min() / mass_kg:11.2f} {torques[:, k].max() / mass_kg:11.2f}"
-        )
+        column = torques[covered, k] / mass_kg
+        low, high = (column.min(), column.max()) if column.size else (np.nan, np.nan)
+        lines.append(f"{name:<11} {low:11.2f} {high:11.2f}")
     return "\n".join(lines)

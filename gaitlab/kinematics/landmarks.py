@@ -346,8 +346,9 @@ def resolve_landmarks(
     Raises:
         MarkerMappingError: the mapping names a marker the file does not have (or that holds
             no samples).
-        LandmarksNotFound: no side has a forefoot and a heel (or ankle): names the roles still
-            missing, the closest labels for each and how to write a mapping.
+        LandmarksNotFound: no pelvis (both ASIS, a hip centre or a pelvis cluster), or no side
+            with a forefoot and a heel (or ankle): names the roles still missing, the closest
+            labels for each and how to write a mapping.
     """
     present = list(present_names(recording))
     roles, sources = _synonym_roles(present)
@@ -377,8 +378,13 @@ def resolve_landmarks(
     subs = _substitute(roles, sources)
     seen = set(present)
     missing = _missing({r: n for r, n in roles.items() if set(n) <= seen})
-    if not any(roles.get(f"{S}_heel") and roles.get(f"{S}_toe") for S in "RL"):
+    have = {r for r, n in roles.items() if set(n) <= seen}
+    # the pelvis: both ASIS, a hip centre in the file, or a pelvis cluster (functional centres)
+    pelvis = {"RASI", "LASI"} <= have or bool({"R_HJC", "L_HJC", "pelvis_cluster"} & have)
+    if not pelvis or not any(roles.get(f"{S}_heel") and roles.get(f"{S}_toe") for S in "RL"):
         core = [r for r in missing if r.split("_", 1)[-1] in _CORE]
+        if not pelvis:
+            core = ["RASI", "LASI", *[r for r in core if not r.endswith("HJC")]]
         raise LandmarksNotFound(
             core, {r: _closest(r, present) for r in core}, recording.point_names, recording.source
         )
