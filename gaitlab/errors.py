@@ -40,6 +40,7 @@ __all__ = [
     "ModeError",
     "ModelError",
     "NotFittedError",
+    "PlateCalibrationMissing",
     "SequenceError",
     "ShapeError",
     "SimilarityError",
@@ -117,6 +118,11 @@ class FormatWarning(GaitlabError, UserWarning):
         self.path = str(path)
         self.problem = problem
         super().__init__(f"{self.path}: {problem}")
+
+
+class PlateCalibrationMissing(FormatError):
+    """A force file holds plate signals but not the calibration that turns them into forces;
+    the message names the plates and channels found and what is missing."""
 
 
 class ModelError(GaitlabError, RuntimeError):

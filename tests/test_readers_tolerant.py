@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitlab.errors import FormatError, FormatWarning
-from gaitlab.io import read_grf_mot, read_trc
+from gaitlab.errors import FormatError, FormatWarning, PlateCalibrationMissing
+from gaitlab.io import read_anc, read_force_plates, read_grf_mot, read_trc
+from gaitlab.io.anc import plate_channels
 from gaitlab.io.opensim import read_external_loads
 from tests._bad_files import walker_points, write_trc
 
@@ -238,3 +239,61 @@ def test_opensim4_set_missing_an_axis_names_the_column(tmp_path):
     path.write_text(text)
     with pytest.raises(FormatError, match=r"set 'r_' lacks columns ground_force_r_pz"):
         read_grf_mot(path)
+
+
+def _anc(path: Path, names: list[str], counts: np.ndarray, range_mv: int = 10000) -> Path:
+    head = [
+        "File_Type:\tAnalog R/C ASCII\tGeneration#:\t2",
+        "Board_Type:\tNational PCI-6071E\tPolarity:\tBipolar",
+        f"Trial_Name:\twalk\tTrial#:\t1\tDuration(Sec.):\t{(len(counts) - 1) / 1000:.6f}\t#Channels:\t{len(names)}",
+        "BitDepth:\t12\tPreciseRate:\t1000.000000",
+        "",
+        "Name\t" + "\t".join(names) + "\t",
+        "Rate\t" + "\t".join("1000" for _ in names) + "\t",
+        "Range\t" + "\t".join(str(range_mv) for _ in names) + "\t",
+    ]
+    rows = [f"{k / 1000:.6f}\t" + "\t".join(str(int(c)) for c in row) + "\t" for k, row in enumerate(counts)]
+    path.write_text("\r\n".join(head + rows) + "\r\n")
+    return path
+
+
+def test_anc_counts_become_volts(tmp_path):
+    counts = np.array([[2048 // 2, -2048, 7], [0, 2047, -7]])
+    rec = read_anc(_anc(tmp_path / "walk.anc", ["f1x", "EMG R"], counts[:, :2]))
+    assert rec.names == ("f1x", "EMG R")
+    np.testing.assert_allclose(rec.volts[:, 0], [5.0, 0.0])  # half of the ±10 V range
+    np.testing.assert_allclose(rec.volts[1, 1], 10.0 * 2047 / 2048)
+    assert rec.metadata["rate_hz"] == 1000.0
+
+
+def test_anc_forces_name_the_missing_calibration(tmp_path):
+    names = [f"{k}{n}{a}" for n in (1, 2) for k in "fm" for a in "xyz"]
+    path = _anc(tmp_path / "walk.anc", names, np.zeros((3, 12)))
+    with pytest.raises(
+        PlateCalibrationMissing,
+        match=r"walk\.anc: analog channels only \(plate 1: f1x .*plate 2: .*calibration",
+    ):
+        read_force_plates(path)
+
+
+def test_anc_row_of_the_wrong_width_names_the_line(tmp_path):
+    path = _anc(tmp_path / "walk.anc", ["f1x", "f1y"], np.zeros((3, 2)))
+    lines = path.read_text().splitlines()
+    lines[9] = lines[9].rstrip("\t") + "\t5"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(FormatError, match=r"walk\.anc: line 10 has 4 values, expected time and 2 channels"):
+        read_anc(path)
+
+
+def test_corpus_motion_analysis_anc(data_dir):
+    path = data_dir / "corpus/T25_mac_gait.anc"
+    if not path.exists():
+        pytest.skip("corpus/T25_mac_gait.anc is not in GAITLAB_DATA")
+    rec = read_anc(path)
+    assert rec.volts.shape == (5346, 28)
+    assert plate_channels(rec.names) == {
+        n: {k: 6 * (n - 1) + j for j, k in enumerate(("FX", "FY", "FZ", "MX", "MY", "MZ"))} for n in (1, 2)
+    }
+    assert np.abs(rec.volts[:, :12]).max() < 10.0
+    with pytest.raises(PlateCalibrationMissing, match=r"T25_mac_gait\.anc: analog channels only"):
+        read_force_plates(path)

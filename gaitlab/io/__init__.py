@@ -8,6 +8,7 @@ and video CSVs, Winter's table and the BTS, Codamotion and Motion Analysis binar
 :func:`read_angles_csv` and :func:`write_table_csv`.
 """
 
+from gaitlab.io.anc import AnalogChannels, read_anc
 from gaitlab.io.c3d import read_c3d
 from gaitlab.io.forces import read_forces
 from gaitlab.io.mdf import read_mdf
@@ -21,7 +22,9 @@ from gaitlab.io.trc import read_trc
 from gaitlab.io.video import read_video_csv, read_winter_table
 
 __all__ = [
+    "AnalogChannels",
     "OpenSimTable",
+    "read_anc",
     "read_angles_csv",
     "read_c3d",
     "read_force_plates",

@@ -27,6 +27,7 @@ from typing import Any
 
 from gaitlab.errors import FormatError
 from gaitlab.io import mdf, tdf, trb
+from gaitlab.io.anc import anc_force_plates
 from gaitlab.io.c3d import read_c3d
 from gaitlab.io.forces import read_forces
 from gaitlab.io.opensim import read_grf_mot
@@ -40,7 +41,7 @@ __all__ = ["read_force_plates", "read_recording"]
 
 _POINT_EXTENSIONS = (".c3d", ".csv", ".trc", ".txt", ".mdf", ".tdf", ".trb")
 _BINARY_READERS = {".mdf": mdf.read_mdf, ".tdf": tdf.read_tdf, ".trb": trb.read_trb}
-_FORCE_EXTENSIONS = (".forces", ".mot")
+_FORCE_EXTENSIONS = (".forces", ".mot", ".anc")
 
 
 def _csv_kind(path: Path) -> str:
@@ -57,13 +58,16 @@ def _csv_kind(path: Path) -> str:
 
 
 def read_force_plates(path: str | os.PathLike[str], **kwargs: Any) -> tuple[ForcePlate, ...]:
-    """Force plates of a ``.forces`` file or an OpenSim ground-reaction ``.mot``."""
+    """Force plates of a ``.forces`` file or an OpenSim ground-reaction ``.mot`` (a Motion
+    Analysis ``.anc`` raises :class:`~gaitlab.errors.PlateCalibrationMissing`)."""
     path = Path(path)
     ext = path.suffix.lower()
     if ext == ".forces":
         return read_forces(path, **kwargs)
     if ext == ".mot":
         return read_grf_mot(path, **kwargs)
+    if ext == ".anc":
+        return anc_force_plates(path)  # names what an analog file lacks for forces
     raise FormatError(
         path, f"unknown force-file extension {ext!r}; expected one of {', '.join(_FORCE_EXTENSIONS)}"
     )
