@@ -8,6 +8,7 @@ is a public function of its own module; this module only chains them and carries
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -27,6 +28,7 @@ from gaitlab.kinematics import SagittalKinematics, read_mapping, sagittal_kinema
 from gaitlab.kinematics.axes import align
 from gaitlab.kinematics.gaps import GapReport, fill_gaps
 from gaitlab.kinematics.landmarks import resolve_marker_set
+from gaitlab.kinematics.markersets import MarkerSet
 from gaitlab.kinematics.opensim_ik import ik_kinematics, is_ik_table
 from gaitlab.kinematics.turns import cut_to_straight
 
@@ -99,8 +101,11 @@ def load_trial(
     raw = read_recording(path, forces=forces, **reader_kwargs)
     mapping = read_mapping(markers) if isinstance(markers, (str, os.PathLike)) else markers
     marker_set = resolve_marker_set(raw, mapping)
-    required = [n for n in marker_set.all_names() if n in raw.point_names]
+    # the pelvis and legs must be seen throughout; the trunk top and arms only where they can be
+    required = [n for r, names in marker_set.roles.items() if r not in _UPPER_ROLES for n in names]
+    required = [n for n in dict.fromkeys(required) if n in raw.point_names]
     recording, report = fill_gaps(align(raw), max_gap, trim=trim, required=required)
+    marker_set = _without_gapped_upper_roles(marker_set, report, max_gap)
     if straight:
         first_frame = report.kept[0] if report.kept else 0
         recording, _ = cut_to_straight(recording, marker_set, first_frame=first_frame)
@@ -115,6 +120,22 @@ def load_trial(
         )
     kinematics = sagittal_kinematics(recording, marker_set, static_rec)
     return Trial(recording, static_rec, kinematics, report)
+
+
+#: Roles the angles can do without: the trunk falls back to the pelvis, the arms to neutral.
+_UPPER_ROLES = frozenset(f"{s}_{r}" for s in "RL" for r in ("shoulder", "elbow", "wrist")) | {"trunk_top"}
+
+
+def _without_gapped_upper_roles(marker_set: MarkerSet, report: GapReport, max_gap: int) -> MarkerSet:
+    """``marker_set`` without the trunk-top and arm roles whose markers keep unfillable gaps."""
+    gapped = {g.marker for g in report.unfilled}
+    dropped = sorted(r for r in _UPPER_ROLES & set(marker_set.roles) if gapped & set(marker_set.roles[r]))
+    if not dropped:
+        return marker_set
+    roles = {r: n for r, n in marker_set.roles.items() if r not in dropped}
+    why = f"left out: its markers have gaps longer than {max_gap} frames"
+    substitutes = {**marker_set.substitutes, **{r: why for r in dropped}}
+    return dataclasses.replace(marker_set, roles=roles, substitutes=substitutes)
 
 
 def _ik_trial(table: OpenSimTable, forces: str | os.PathLike[str] | None) -> Trial:

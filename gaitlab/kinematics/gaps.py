@@ -19,6 +19,7 @@ gap), so a trial with hundreds of one-frame dropouts gives one line per marker.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import cast
@@ -26,7 +27,7 @@ from typing import cast
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from gaitlab.errors import GaitlabError, GapError, TrimError
+from gaitlab.errors import GaitlabError, GapError, TrialCutWarning, TrimError
 from gaitlab.io.recording import ForcePlate, Recording
 
 __all__ = ["Gap", "GapReport", "TrimError", "cut_frames", "fill_gaps"]
@@ -100,6 +101,10 @@ class GapReport:
         return "\n".join(lines)
 
 
+#: Long gaps inside the first or last 1/EDGE_FRACTION of a trial are cut away with a warning.
+EDGE_FRACTION = 4
+
+
 def fill_gaps(
     recording: Recording,
     max_gap: int = 10,
@@ -122,8 +127,9 @@ def fill_gaps(
 
     Raises:
         GapError: required markers have gaps longer than ``max_gap`` between their first and
-            last seen frames (``trim=False``); the message lists every such gap (marker and
-            frames).
+            last seen frames (``trim=False``) in the middle half of the trial; the message lists
+            every such gap (marker and frames). Long gaps only in the first or last quarter are
+            cut away instead, with a :class:`~gaitlab.errors.TrialCutWarning` naming them.
         TrimError: no stretch of at least 2 frames is clean (every required marker seen, only
             short gaps); the message lists every blocking gap.
         MarkerNotFound: a required marker is not in the recording.
@@ -162,8 +168,21 @@ def fill_gaps(
                 for a, b in runs(missing[first : last + 1, k])
                 if b - a + 1 > max_gap
             ]
-            if long_gaps:
-                raise GapError(sorted(long_gaps, key=lambda g: (g[1], g[0])), max_gap, recording.source)
+            long_gaps.sort(key=lambda g: (g[1], g[0]))
+            zone = (last - first + 1) // EDGE_FRACTION
+            if long_gaps and all(b < first + zone or a > last - zone for _, a, b in long_gaps):
+                # markers leaving the capture volume at a walkway's ends: cut, do not refuse
+                first, last = _longest_clean_stretch(missing[:, required_idx], max_gap)
+                if last - first + 1 >= 2:
+                    where = "; ".join(f"{m!r} frames {a}-{b}" for m, a, b in long_gaps)
+                    warnings.warn(
+                        f"{recording.source}: long marker gaps near the trial's ends ({where}); kept "
+                        f"frames {first}-{last} ({last - first + 1} of {n_input} frames)",
+                        TrialCutWarning,
+                        stacklevel=2,
+                    )
+            elif long_gaps:
+                raise GapError(long_gaps, max_gap, recording.source)
     if last - first + 1 < 2:
         raise TrimError(_no_stretch_message(recording, missing, required_idx, max_gap))
     kept = None
