@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from gaitlab.dynamics.trial import load_trial
-from gaitlab.errors import FormatError
+from gaitlab.errors import FormatError, TrialCutWarning
 from gaitlab.io import read_opensim_table
-from gaitlab.kinematics.opensim_ik import ik_kinematics, is_ik_table
+from gaitlab.kinematics.opensim_ik import cut_ik_to_straight, ik_kinematics, is_ik_table
 
 RATE_HZ = 100.0
 
@@ -152,3 +152,27 @@ def test_gait2354_ik_knee_matches_the_marker_knee(data_dir):
     for e in (e for e in ik.events if e.kind == "heel_strike"):
         near = [m for m in markers.events if m.kind == e.kind and m.side == e.side]
         assert min(abs(m.time_s - e.time_s) for m in near) < 2.5 / 60.0
+
+
+def test_a_turn_at_the_start_is_cut_with_a_warning(tmp_path):
+    coords = _coordinates(-1.0, n=400)
+    t = coords["time"]
+    coords["pelvis_rotation"] = np.where(t < 1.0, -60.0 * (1.0 - t), 0.0)  # turning into the walkway
+    table = read_opensim_table(_write_mot(tmp_path / "turn_ik.mot", coords))
+    with pytest.warns(
+        TrialCutWarning, match=r"turn_ik\.mot: pelvis_rotation turns by more than 20°; kept rows"
+    ):
+        cut = cut_ik_to_straight(table)
+    assert 0.3 < cut.time_s[0] < 1.0 and cut.time_s[-1] == pytest.approx(t[-1])
+    straight = read_opensim_table(_write_mot(tmp_path / "straight_ik.mot", _coordinates(-1.0)))
+    assert cut_ik_to_straight(straight) is straight
+
+
+def test_corpus_opencap_trial_is_cut_at_its_turn(data_dir):
+    path = data_dir / "corpus/T28_opencap_walk_ik.mot"
+    if not path.exists():
+        pytest.skip("corpus/T28_opencap_walk_ik.mot is not in GAITLAB_DATA")
+    with pytest.warns(TrialCutWarning, match=r"dropped 0\.00-0\.4\d s"):
+        trial = load_trial(path)
+    assert trial.kinematics.metadata["knee_convention"].startswith("flexion positive")
+    assert trial.kinematics.time_s[0] == pytest.approx(0.5, abs=0.05)

@@ -29,7 +29,7 @@ from gaitlab.kinematics.axes import align
 from gaitlab.kinematics.gaps import GapReport, fill_gaps
 from gaitlab.kinematics.landmarks import resolve_marker_set
 from gaitlab.kinematics.markersets import MarkerSet
-from gaitlab.kinematics.opensim_ik import ik_kinematics, is_ik_table
+from gaitlab.kinematics.opensim_ik import cut_ik_to_straight, ik_kinematics, is_ik_table
 from gaitlab.kinematics.turns import cut_to_straight
 
 __all__ = ["MEASURED_SMOOTHING", "Trial", "load_trial", "subject_body", "trial_inverse_dynamics"]
@@ -97,7 +97,7 @@ def load_trial(
     if Path(path).suffix.lower() in (".mot", ".sto"):
         table = read_opensim_table(path)
         if is_ik_table(table.columns):
-            return _ik_trial(table, forces)
+            return _ik_trial(cut_ik_to_straight(table) if straight else table, forces)
     raw = read_recording(path, forces=forces, **reader_kwargs)
     mapping = read_mapping(markers) if isinstance(markers, (str, os.PathLike)) else markers
     marker_set = resolve_marker_set(raw, mapping)

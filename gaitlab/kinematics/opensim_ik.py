@@ -31,12 +31,15 @@ heel/toe rule (:func:`gaitlab.kinematics.events.kinematic_events`) on those posi
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterable, Sequence
+from dataclasses import replace
 
 import numpy as np
+from scipy.ndimage import uniform_filter1d
 
 from gaitlab.body.anthropometry import LINKS, Body, build_body
-from gaitlab.errors import FormatError
+from gaitlab.errors import FormatError, TrialCutWarning
 from gaitlab.io.opensim import OpenSimTable
 from gaitlab.io.recording import Event, Recording
 from gaitlab.joints import JOINTS, N_JOINTS
@@ -44,8 +47,9 @@ from gaitlab.kinematics.events import kinematic_events, stance_from_events
 from gaitlab.kinematics.markersets import MarkerSet
 from gaitlab.kinematics.pitches import rotate
 from gaitlab.kinematics.result import SagittalKinematics
+from gaitlab.kinematics.turns import HEADING_SMOOTHING_S, STRAIGHT_TOLERANCE_DEG, straight_stretch
 
-__all__ = ["IK_COORDINATES", "ik_kinematics", "is_ik_table"]
+__all__ = ["IK_COORDINATES", "cut_ik_to_straight", "ik_kinematics", "is_ik_table"]
 
 #: The leg coordinates an OpenSim IK table must hold (both sides) to be read as kinematics.
 IK_COORDINATES: tuple[str, ...] = tuple(
@@ -64,6 +68,36 @@ _SIDES = {"r": "right", "l": "left"}
 def is_ik_table(columns: Iterable[str]) -> bool:
     """Whether a ``.mot``/``.sto`` table's columns are OpenSim IK coordinates (the leg ones)."""
     return set(IK_COORDINATES) <= set(columns)
+
+
+def cut_ik_to_straight(table: OpenSimTable, tolerance_deg: float = STRAIGHT_TOLERANCE_DEG) -> OpenSimTable:
+    """The table cut to its longest straight stretch, with a :class:`TrialCutWarning`.
+
+    The heading is ``pelvis_rotation`` (the pelvis's turn about the vertical) smoothed over
+    about one stride, as :func:`gaitlab.kinematics.turns.pelvis_heading` does for markers; the
+    stretch is :func:`gaitlab.kinematics.turns.straight_stretch`'s. A table without
+    ``pelvis_rotation``, or whose heading stays within the tolerance, is returned unchanged.
+    """
+    if "pelvis_rotation" not in table.columns or table.data.shape[0] < 3 or table.in_degrees is None:
+        return table
+    heading = table.to_radians().column("pelvis_rotation")
+    rate = (heading.size - 1) / (table.time_s[-1] - table.time_s[0])
+    window = min(heading.size, max(1, round(HEADING_SMOOTHING_S * rate)))
+    stretch = straight_stretch(uniform_filter1d(heading, window, mode="nearest"), tolerance_deg)
+    if not stretch.cut:
+        return table
+    t = table.time_s
+    dropped = "; ".join(
+        f"{t[a]:.2f}-{t[b]:.2f} s (turning up to {turn:.0f}°)" for a, b, turn in stretch.dropped
+    )
+    warnings.warn(
+        TrialCutWarning(
+            f"{table.source}: pelvis_rotation turns by more than {tolerance_deg:g}°; kept rows "
+            f"{stretch.first}-{stretch.last} ({t[stretch.first]:.2f}-{t[stretch.last]:.2f} s), dropped {dropped}"
+        ),
+        stacklevel=3,
+    )
+    return replace(table, data=table.data[stretch.first : stretch.last + 1])
 
 
 def _down(pitch: np.ndarray, length: float) -> np.ndarray:
