@@ -115,11 +115,15 @@ def test_load_trial_sends_an_ik_table_to_the_ik_path(tmp_path):
     assert "height_from_pelvis" in trial.kinematics.flags
 
 
-def _ik(data_dir: Path, name: str):
-    path = data_dir / name
-    if not path.exists():
+def _corpus(data_dir: Path, name: str) -> Path:
+    """``data_dir / name``; the test skips when the data folder lacks it."""
+    if not (data_dir / name).exists():
         pytest.skip(f"{name} is not in GAITLAB_DATA")
-    return read_opensim_table(path)
+    return data_dir / name
+
+
+def _ik(data_dir: Path, name: str):
+    return read_opensim_table(_corpus(data_dir, name))
 
 
 @pytest.mark.parametrize(
@@ -169,10 +173,7 @@ def test_a_turn_at_the_start_is_cut_with_a_warning(tmp_path):
 
 
 def test_corpus_opencap_trial_is_cut_at_its_turn(data_dir):
-    path = data_dir / "corpus/T28_opencap_walk_ik.mot"
-    if not path.exists():
-        pytest.skip("corpus/T28_opencap_walk_ik.mot is not in GAITLAB_DATA")
     with pytest.warns(TrialCutWarning, match=r"dropped 0\.00-0\.4\d s"):
-        trial = load_trial(path)
+        trial = load_trial(_corpus(data_dir, "corpus/T28_opencap_walk_ik.mot"))
     assert trial.kinematics.metadata["knee_convention"].startswith("flexion positive")
     assert trial.kinematics.time_s[0] == pytest.approx(0.5, abs=0.05)

@@ -120,6 +120,13 @@ def test_a_consistent_file_gives_no_warning(tmp_path):
     assert rec.metadata["unnamed_markers"] == 0
 
 
+def _corpus(data_dir: Path, name: str) -> Path:
+    """``data_dir / name``; the test skips when the data folder lacks it."""
+    if not (data_dir / name).exists():
+        pytest.skip(f"{name} is not in GAITLAB_DATA")
+    return data_dir / name
+
+
 #: corpus file → (frames read, markers kept, header NumFrames, header NumMarkers, warns)
 CORPUS_TRC = {
     "corpus/T25_mac_gait.trc": (487, 33, 487, 66, True),
@@ -134,9 +141,7 @@ CORPUS_TRC = {
 @pytest.mark.parametrize("name", sorted(CORPUS_TRC))
 def test_corpus_trc(data_dir, name):
     n_frames, n_markers, declared_frames, declared_markers, warns = CORPUS_TRC[name]
-    path = data_dir / name
-    if not path.exists():
-        pytest.skip(f"{name} is not in GAITLAB_DATA")
+    path = _corpus(data_dir, name)
     if warns:
         with pytest.warns(FormatWarning, match=r"header declares"):
             rec = read_trc(path)
@@ -149,9 +154,7 @@ def test_corpus_trc(data_dir, name):
 
 
 def test_corpus_motion_analysis_unnamed_columns(data_dir):
-    path = data_dir / "corpus/T25_mac_gait.trc"
-    if not path.exists():
-        pytest.skip("corpus/T25_mac_gait.trc is not in GAITLAB_DATA")
+    path = _corpus(data_dir, "corpus/T25_mac_gait.trc")
     with pytest.warns(FormatWarning, match=r"rows carry up to 72 unnamed marker columns"):
         rec = read_trc(path)
     assert rec.point_names[:3] == ("R.Shoulder", "R.Offset", "R.Elbow")
@@ -286,9 +289,7 @@ def test_anc_row_of_the_wrong_width_names_the_line(tmp_path):
 
 
 def test_corpus_motion_analysis_anc(data_dir):
-    path = data_dir / "corpus/T25_mac_gait.anc"
-    if not path.exists():
-        pytest.skip("corpus/T25_mac_gait.anc is not in GAITLAB_DATA")
+    path = _corpus(data_dir, "corpus/T25_mac_gait.anc")
     rec = read_anc(path)
     assert rec.volts.shape == (5346, 28)
     assert plate_channels(rec.names) == {
