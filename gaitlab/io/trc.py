@@ -249,4 +249,4 @@ def _warn_disagreements(
     if unnamed:
         problems.append(f"rows carry up to {unnamed} unnamed marker columns after the named ones (left out)")
     if problems:
-        warnings.warn(FormatWarning(path, "; ".join(problems)), stacklevel=3)
+        warnings.warn(FormatWarning(path, "; ".join(problems)), stacklevel=4)  # past @reader to the caller
