@@ -140,7 +140,7 @@ def test_nothing_resolves_names_roles_closest_labels_and_the_mapping() -> None:
 
 
 def test_user_mapping_overrides_and_is_checked(tmp_path: Path) -> None:
-    rec = _recording(["RHEEL_X", "RTOEX", "LHEEL_X", "LTOEX"])
+    rec = _recording(["RASI", "LASI", "RHEEL_X", "RTOEX", "LHEEL_X", "LTOEX"])  # a pelvis and the mapped feet
     path = tmp_path / "map.toml"
     path.write_text('R_heel = "RHEEL_X"\nR_toe = ["RTOEX"]\nL_heel = "LHEEL_X"\nL_toe = "LTOEX"\n')
     ms = resolve_landmarks(rec, read_mapping(path)).marker_set
