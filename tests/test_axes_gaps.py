@@ -417,3 +417,16 @@ def test_trim_without_a_clean_stretch() -> None:
 def test_max_gap_must_be_a_count(bad: object) -> None:
     with pytest.raises(GaitlabError, match="max_gap must be a whole number of frames >= 0"):
         fill_gaps(_track_recording(_cubic()), max_gap=bad)  # type: ignore[arg-type]
+
+
+def test_the_edge_trim_starts_where_every_required_marker_is_seen() -> None:
+    # A is first seen at frame 3, where B is in a gap (frames 2-4): the kept trial must start at
+    # frame 5, not at 3 with B missing in its first frames (which no interpolation can fill)
+    t = np.arange(20) / 100.0
+    points = np.stack([np.stack([t, 0 * t, 1 + 0 * t], axis=1)] * 2, axis=1)
+    points[:3, 0] = np.nan
+    points[2:5, 1] = np.nan
+    points[-2:, 1] = np.nan
+    filled, report = fill_gaps(Recording("edge.trc", t, ("A", "B"), points), max_gap=5)
+    assert report.kept == (5, 17)
+    assert np.isfinite(filled.points_m).all()

@@ -161,6 +161,11 @@ def fill_gaps(
         first, last = _longest_clean_stretch(missing[:, required_idx], max_gap)
     else:
         first, last = _seen_span(missing[:, required_idx])
+        # the span starts where the last marker is first seen; another may be in a gap there
+        while first <= last and missing[first, required_idx].any():
+            first += 1
+        while last >= first and missing[last, required_idx].any():
+            last -= 1
         if last - first + 1 >= 2:
             long_gaps = [
                 (names[k], a + first, b + first)
