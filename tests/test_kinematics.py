@@ -249,8 +249,10 @@ def test_to_trajectory() -> None:
 def test_missing_marker_message_lists_needed_and_present() -> None:
     t, angles, trunk = known_angles(n=20)
     rec, _ = stick_figure(t, angles, trunk, drop=("RKNL", "RKNM"))
+    # without clusters either (their SCoRE centre would stand in for the knee landmarks)
+    no_clusters = MarkerSet("stick", {r: n for r, n in STICK.roles.items() if not r.endswith("_cluster")})
     with pytest.raises(MarkerNotFound) as err:
-        joint_centres(rec, STICK)
+        joint_centres(rec, no_clusters)
     text = str(err.value)
     assert "knee_r" in text and "RKNL" in text and "RKNM" in text
     assert "the file has: RASI, LASI, SACR" in text
@@ -370,15 +372,6 @@ def test_gait2354_matches_opensim_ik(data_dir: Path) -> None:
             assert abs(offset - IK_OFFSETS_DEG[name]) < OFFSET_TOLERANCE_DEG, (
                 f"{name}: mean offset {offset:.2f} deg against OpenSim IK, measured {IK_OFFSETS_DEG[name]}"
             )
-
-
-def test_gait2354_without_static_names_the_knee_markers(data_dir: Path) -> None:
-    walk = align(read_recording(data_dir / "opensim-gait2354" / "subject01_walk1.trc"))
-    with pytest.raises(MarkerNotFound) as err:
-        sagittal_kinematics(walk)
-    text = str(err.value)
-    assert "knee_r centre, or a static trial with R.Knee.Lat + R.Knee.Med" in text
-    assert "missing markers R.Knee.Lat + R.Knee.Med, or R.Knee.Lat; the file has: R.ASIS, L.ASIS" in text
 
 
 def test_conventional_gait_model_matches_lab_angles(data_dir: Path) -> None:

@@ -124,3 +124,21 @@ def test_angles_follow_opensim_ik_within_three_degrees_and_a_bounded_offset(tria
         diff = np.degrees(ours - theirs)
         assert abs(diff.mean()) < max_offset_deg, f"{joint}: mean offset {diff.mean():.2f} deg"
         assert np.sqrt(np.mean((diff - diff.mean()) ** 2)) < 3.0, joint
+
+
+def test_without_the_static_trial_the_clusters_find_knee_and_ankle(data_dir: Path) -> None:
+    """The walking trial has no knee or ankle landmark: SCoRE centres of the thigh, shank and foot
+    clusters stand in. Measured against OpenSim's IK: knee r 0.999 / 0.998, ankle 0.962 / 0.932
+    (0.997 / 0.997 and 0.965 / 0.938 with the static trial's landmarks)."""
+    d = data_dir / "opensim-gait2354"
+    trial = load_trial(d / "subject01_walk1.trc")
+    assert trial.kinematics.metadata["joint_centre_methods"]["knee_r"] == "score"
+    ik = read_opensim_table(d / "subject01_walk1_ik.mot")
+    kin = trial.kinematics
+    for joint, column, sign, r_min in (
+        ("knee_r", "knee_angle_r", -1, 0.98), ("knee_l", "knee_angle_l", -1, 0.98),
+        ("ankle_r", "ankle_angle_r", 1, 0.9), ("ankle_l", "ankle_angle_l", 1, 0.9),
+    ):  # fmt: skip
+        theirs = sign * np.radians(ik.column(column))
+        ours = np.interp(ik.time_s, kin.time_s, kin.angle(joint))
+        assert np.corrcoef(ours, theirs)[0, 1] > r_min, joint

@@ -11,8 +11,9 @@ Every centre is a (T, 3) world position [m]. The method used for each one is rec
   marker cluster by rigid fits (:mod:`~gaitlab.kinematics.calibration`), else the lateral
   marker alone. Its mediolateral offset from the true centre is parallel to the flexion
   axis and vanishes in the sagittal projection; only its small anteroposterior offset
-  remains (flag ``S_knee_lateral_marker``). Last, with ``functional_centres``, the SCoRE
-  centre of the thigh and shank (knee) or shank and foot (ankle) clusters.
+  remains (flag ``S_knee_lateral_marker``). Last, where the joint has no landmark at all, the
+  SCoRE centre of the thigh and shank (knee) or shank and foot (ankle) clusters (three or
+  more markers each), whether or not the set asks for functional centres.
 - **heel, toe**: the markers; but when the set's heel and toe markers belong to its foot
   cluster and the ankle is functional, they are no landmarks, and sole points are placed
   from the cluster: along its long axis (the cluster direction closest to world forward),
@@ -91,9 +92,12 @@ class _Clusters:
         self.centres: dict[str, FunctionalCentre] = {}
 
     def usable(self, *roles: str) -> bool:
-        return self.ms.functional_centres and all(
-            self.ms.has(self.rec, r) and len(self.ms.names(r)) >= 3 for r in roles
-        )
+        """The set asks for functional centres and has every cluster of ``roles``."""
+        return self.ms.functional_centres and self.present(*roles)
+
+    def present(self, *roles: str) -> bool:
+        """Every cluster of ``roles`` has at least three markers with samples."""
+        return all(self.ms.has(self.rec, r) and len(self.ms.names(r)) >= 3 for r in roles)
 
     def motion(self, role: str) -> ClusterMotion:
         if role not in self._fits:
@@ -220,7 +224,8 @@ def _distal(
         elif ms.has(rec, lat):
             pts[name], methods[name] = ms.point(rec, lat), "lateral_marker"
             flags.append(f"{name}_lateral_marker")
-        elif functional.usable(*_ADJACENT[joint](S)):
+        elif functional.present(*_ADJACENT[joint](S)):
+            # no landmark of this joint at all: the clusters on either side find it (SCoRE)
             pts[name], methods[name] = functional.centre(name, *_ADJACENT[joint](S)), "score"
         else:
             pair = " + ".join(ms.names(lat) + ms.names(med))

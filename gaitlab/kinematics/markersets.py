@@ -200,6 +200,7 @@ _GAIT2354 = MarkerSet(
                 "toe": "{S}.Toe.Tip",
                 "thigh_cluster": ("{S}.Thigh.Upper", "{S}.Thigh.Front", "{S}.Thigh.Rear"),
                 "shank_cluster": ("{S}.Shank.Upper", "{S}.Shank.Front", "{S}.Shank.Rear"),
+                "foot_cluster": ("{S}.Heel", "{S}.Midfoot.Sup", "{S}.Midfoot.Lat", "{S}.Toe.Tip"),
                 "shoulder": "{S}.Acromium",
                 "elbow": "{S}.Elbow",
                 "wrist": ("{S}.Wrist.Med", "{S}.Wrist.Lat"),
