@@ -127,13 +127,14 @@ _UPPER_ROLES = frozenset(f"{s}_{r}" for s in "RL" for r in ("shoulder", "elbow",
 
 
 def _without_gapped_upper_roles(marker_set: MarkerSet, report: GapReport, max_gap: int) -> MarkerSet:
-    """``marker_set`` without the trunk-top and arm roles whose markers keep unfillable gaps."""
+    """``marker_set`` without the trunk-top and arm roles whose markers keep unfilled gaps (long,
+    or at an end of the trial, where no interpolation reaches): their NaN frames would be NaN angles."""
     gapped = {g.marker for g in report.unfilled}
     dropped = sorted(r for r in _UPPER_ROLES & set(marker_set.roles) if gapped & set(marker_set.roles[r]))
     if not dropped:
         return marker_set
     roles = {r: n for r, n in marker_set.roles.items() if r not in dropped}
-    why = f"left out: its markers have gaps longer than {max_gap} frames"
+    why = f"left out: its markers have gaps that are not filled (longer than {max_gap} frames, or at an end)"
     substitutes = {**marker_set.substitutes, **{r: why for r in dropped}}
     return dataclasses.replace(marker_set, roles=roles, substitutes=substitutes)
 
